@@ -10,8 +10,9 @@ coherency is the setting's value 1/(1 + c²) at every frequency. ``"white"``: y 
 white n; the coherency then varies with frequency (high at the resonance).
 
 The estimator is told the band of interest, 0.5–20 Hz (its dynamic-range rule for prewhitening
-looks there, as the pipeline's looks at the analysis band). Coverage is counted over the
-frequencies of that band whose true coherency is at least 0.5 and where the bound is defined (R < 1 for Goodman, R_total < 1 for the total bound):
+looks there, as the pipeline's looks at the analysis band). Coverage is counted over all
+interior frequencies 0 < f < Nyquist whose true coherency is at least 0.5 and where the bound is
+defined (R < 1 for Goodman, R_total < 1 for the total bound):
 the fraction of those (record, frequency) pairs with |Â − A| ≤ bound·|Â|. The defined fractions
 are reported beside. Records are independent; frequencies within a record are not, so the
 standard error comes from the per-record coverages.
@@ -32,6 +33,7 @@ DT_S = 0.01
 SETTLE = 3000  # samples discarded so the filter is in steady state
 MIN_TRUE_COHERENCY = 0.5
 BAND_HZ = (0.5, 20.0)  # band of interest: 1/6 … 7 × the 3 Hz resonance
+COUNT_BAND_HZ = None  # counted: every interior frequency (0 < f < Nyquist)
 
 
 @dataclass(frozen=True)
@@ -131,6 +133,10 @@ def coverage(setting: Setting, n_records: int = 300, seed: int = 1) -> Coverage:
         result = spectral.akaike(
             row_x, row_y, DT_S, lags=setting.lags, window=setting.window, band_hz=BAND_HZ
         )
+        in_band = np.ones(result.f_hz.size, bool)
+        in_band[[0, -1]] = False
+        if COUNT_BAND_HZ is not None:
+            in_band &= (result.f_hz >= COUNT_BAND_HZ[0]) & (result.f_hz <= COUNT_BAND_HZ[1])
         truth = response(result.f_hz)
         estimate = result.frequency_response
         if setting.noise_std is None:
@@ -139,7 +145,7 @@ def coverage(setting: Setting, n_records: int = 300, seed: int = 1) -> Coverage:
             power = np.abs(truth) ** 2
             true_coherency = power / (power + setting.noise_std**2)
         counted = true_coherency >= MIN_TRUE_COHERENCY
-        counted &= (result.f_hz >= BAND_HZ[0]) & (result.f_hz <= BAND_HZ[1])
+        counted &= in_band
         error = np.abs(estimate - truth)
         for bound, hits, defined in (
             (result.rel_error, goodman_hits, goodman_defined),

@@ -55,7 +55,13 @@ MODULES = [
     "pipeline.analysis.identify.linearity",
     "pipeline.analysis.identify.resonance",
     "pipeline.data",
-    "pipeline.turbojet.gas", "pipeline.turbojet.maps", "pipeline.turbojet.cycle", "pipeline.turbojet.linear", "pipeline.turbojet.simulate", "pipeline.turbojet.testcell", "pipeline.turbojet.tools.steady_line",
+    "pipeline.turbojet.gas",
+    "pipeline.turbojet.maps",
+    "pipeline.turbojet.cycle",
+    "pipeline.turbojet.linear",
+    "pipeline.turbojet.simulate",
+    "pipeline.turbojet.testcell",
+    "pipeline.turbojet.tools.steady_line",
 ]
 
 

@@ -1132,8 +1132,8 @@ def _prewhitening_plan(mode, records, autocorrelations, parzen_lags, period, n_f
     leaves it A, separate filters can flatten a resonance (a_y ≈ 1/H) or add a shape of their
     own (a filter on one channel only). Smoothing a response that varies within the window
     lowers the coherency of a positive-window estimate, so the plan with the higher mean in-band
-    Parzen-pilot coherency is the one with less resolution bias. The common plan is kept unless
-    the separate one leaves less than 0.8 × its mean incoherence 1 − γ̂².
+    Parzen-pilot coherency is the one with less resolution bias; it is chosen (on a tie, the
+    common one).
     """
     parzen = lag_window_parzen(parzen_lags)
 
@@ -1221,8 +1221,8 @@ def _prewhitening_plan(mode, records, autocorrelations, parzen_lags, period, n_f
         _pilot_coherency(records, plan, parzen, period, n_freq, in_band, dt_s)
         for plan in (separate, common)
     ]
-    # the common filter adds no shape of its own: separate filters only if they leave clearly
-    # less incoherence (1 − γ̂²), by a fifth
+    # the common filter adds no shape of its own: separate filters only if they leave less
+    # incoherence (1 − γ̂²)
     separate_wins = 1.0 - scores[0] < _SEPARATE_GAIN * (1.0 - scores[1])
     chosen, rejected = (
         (separate, "a common filter") if separate_wins else (common, "separate filters")
