@@ -368,10 +368,9 @@ def reconstruct_full(
     alpha_trim = float(np.mean(alpha)) if alpha_trim_rad is None else alpha_trim_rad
     theta_trim = alpha_trim if theta_trim_rad is None else theta_trim_rad
     dt_s = 1.0 / rate_hz
-    pitch_change = integrate.cumulative_trapezoid(q, dx=dt_s, initial=0.0)
-    theta = theta_trim + pitch_change - pitch_change.mean()
+    theta = _attitude(q, dt_s, theta_trim)
     if gravity_correction:
-        accel_up = accel_up - STANDARD_GRAVITY_MPS2 * (np.cos(theta) - np.cos(theta_trim))
+        accel_up = _without_gravity(accel_up, theta, theta_trim)
     climb_rate = integrate.cumulative_trapezoid(accel_up / np.cos(theta), dx=dt_s, initial=0.0)
     # vane angle relative to the trim flow: the body angle α − α_trim + θ_trim in level trim
     flow = alpha - alpha_trim + theta_trim
@@ -381,6 +380,17 @@ def reconstruct_full(
         + lever_arm_m * q * np.cos(flow) / np.cos(flow - theta)
     )
     return apply_highpass(gust, highpass, rate_hz)
+
+
+def _attitude(q, dt_s, theta_trim):
+    """θ = θ_trim + ∫q dt, the integral mean-centred (its start is unknown)."""
+    pitch_change = integrate.cumulative_trapezoid(q, dx=dt_s, initial=0.0)
+    return theta_trim + pitch_change - pitch_change.mean()
+
+
+def _without_gravity(accel_up, theta, theta_trim):
+    """The accelerometer less the gravity term g·(cos θ − cos θ_trim) it senses."""
+    return accel_up - STANDARD_GRAVITY_MPS2 * (np.cos(theta) - np.cos(theta_trim))
 
 
 def _processing_highpass(spec: InstrumentSpec, method: str) -> HighpassSpec | None:
@@ -515,9 +525,8 @@ def analysis_acceleration(
     if method == "full" and spec.accel_senses_gravity:
         alpha = alpha_vane / (1.0 + spec.vane_upwash_factor)
         theta_trim = float(np.mean(alpha))
-        pitch_change = integrate.cumulative_trapezoid(q, dx=1.0 / rate_hz, initial=0.0)
-        theta = theta_trim + pitch_change - pitch_change.mean()
-        accel_up = accel_up - STANDARD_GRAVITY_MPS2 * (np.cos(theta) - np.cos(theta_trim))
+        theta = _attitude(q, 1.0 / rate_hz, theta_trim)
+        accel_up = _without_gravity(accel_up, theta, theta_trim)
     return apply_highpass(accel_up, _processing_highpass(spec, method), rate_hz)
 
 
