@@ -150,9 +150,15 @@ def gust_spectra_figure(study) -> Figure:
         ax.loglog(table["f_hz"], _positive(table["p_ww"]), color=colours[case.altitude_m],
                   ls=styles[case.name], lw=1.1, label=case.name)  # fmt: skip
     f_ref = np.array([0.5, 10.0])
-    level = np.nanmedian([np.interp(1.0, c.spectra["f_hz"], c.spectra["p_ww"]) for c in cases])
-    ax.loglog(f_ref, level * f_ref ** (-5.0 / 3.0), "k-", lw=2, alpha=0.6, label="f^−5/3")
-    ax.loglog(f_ref, level * f_ref**-2.0, "k:", lw=2, alpha=0.6, label="f^−2")
+    at_1hz = []
+    for case in cases:  # P_ww at 1 Hz from the valid estimates, for the reference lines' level
+        rows = case.spectra[np.isfinite(case.spectra["p_ww"]) & (case.spectra["p_ww"] > 0)]
+        if len(rows) >= 2:
+            at_1hz.append(float(np.interp(1.0, rows["f_hz"], rows["p_ww"])))
+    if at_1hz:
+        level = float(np.median(at_1hz))
+        ax.loglog(f_ref, level * f_ref ** (-5.0 / 3.0), "k-", lw=2, alpha=0.6, label="f^−5/3")
+        ax.loglog(f_ref, level * f_ref**-2.0, "k:", lw=2, alpha=0.6, label="f^−2")
     ax.axvspan(0.5, 10.0, color="0.93", zorder=0)
     _omega_axis(ax, float(np.mean([c.tas_mps for c in cases])))
     _style(ax, "f [Hz]", "P_ww, reconstructed gust [(m/s)²/Hz]", None)
@@ -356,26 +362,32 @@ def sigma_figure(study) -> Figure:
     study : pipeline.experiments.study.StudyResult
         The study [-].
     """
-    from pipeline.published import TABLE3_DISTRIBUTIONS
-
     table = study.sigmas
     if table.empty:
         return _empty("no σ: no case ran")
     colours = height_colours(study)
-    figure = Figure(figsize=(12.0, 4.8), layout="constrained")
+    figure = Figure(figsize=(12.0, 5.2), layout="constrained")
     axes = figure.subplots(1, 2)
     ax, ax_exp = axes
-    markers = dict(zip(TABLE3_DISTRIBUTIONS, "osD^vP", strict=True))
+    headings = dict(zip(table["distribution"], table["heading"], strict=False))
+    basis = dict(zip(table["distribution"], table["basis"], strict=False))
+    markers = dict(zip(headings, "osD^vPX*", strict=False))
     for _, row in table.iterrows():
+        calibrated = row["basis"] == "calibrated"
         ax.plot(row["tr89_sigma_mps"], row["sigma_mps"], markers[row["distribution"]],
-                color=colours[row["altitude_m"]], ms=6, alpha=0.8)  # fmt: skip
+                color=colours[row["altitude_m"]], ms=6, alpha=0.8,
+                mfc="none" if calibrated else colours[row["altitude_m"]])  # fmt: skip
     limits = [0.0, 1.1 * float(np.nanmax(table[["sigma_mps", "tr89_sigma_mps"]].to_numpy()))]
     ax.plot(limits, limits, "k-", lw=1)
     ax.set_xlim(limits)
     ax.set_ylim(limits)
     for key, marker in markers.items():
-        ax.plot([], [], marker, color="0.3", label=TABLE3_DISTRIBUTIONS[key])
-    ax.legend(fontsize=8)
+        note = " — calibrated" if basis[key] == "calibrated" else ""
+        ax.plot([], [], marker, color="0.3", mfc="none" if note else "0.3",
+                label=headings[key] + note)  # fmt: skip
+    for height, colour in colours.items():
+        ax.plot([], [], "s", color=colour, label=f"{height:g} m")
+    ax.legend(fontsize=7.5, ncol=2)
     _style(ax, "TR-89 Table 3 σ [m/s]", "simulated σ [m/s]", "σ per distribution")
     base = table[table["distribution"] == "time_above"]
     for _, row in base.iterrows():
