@@ -189,7 +189,7 @@ def test_full_reconstruction_processes_the_acceleration_as_the_gust():
     f_hz, error = phase_error(series["accel_up_hp_mps2"].to_numpy())
     assert np.max(np.abs(error)) <= 0.05, dict(zip(f_hz.round(2), error.round(3), strict=True))
     # control: the acceleration as it was processed before (causal high-pass, low-pass delay
-    # kept) against the same gust: +0.47 / +0.24 / −0.28 / −0.68 rad at 0.25 / 0.5 / 2 / 4 Hz
+    # kept) against the same gust: +0.46 / +0.26 / −0.28 / −0.68 rad at 0.25 / 0.5 / 2 / 4 Hz
     spec = scenario.instruments.resolve()
     causal = apply_highpass(series["accel_up_mps2"].to_numpy(), spec.highpass, 100.0)
     _, old_error = phase_error(causal)
