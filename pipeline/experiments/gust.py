@@ -27,7 +27,7 @@ from pipeline.flight import (
     Stations,
     TrimResult,
 )
-from pipeline.instruments import measure
+from pipeline.instruments import InstrumentSpec, measure
 from pipeline.outputs.figures import time_history_figure
 from pipeline.reconstruct import (
     analysis_acceleration,
@@ -36,7 +36,7 @@ from pipeline.reconstruct import (
     vane_to_wing_delay_s,
 )
 from pipeline.results import RunResult, versions
-from pipeline.scenario import Scenario
+from pipeline.scenario import AnalysisConfig, Scenario
 
 #: Independent random streams per stage, derived from the scenario seed (stable across versions).
 SEED_STREAMS = {"turbulence": 0, "instruments": 1}
@@ -397,6 +397,43 @@ def record_stage(scenario: Scenario, truth: pd.DataFrame) -> pd.DataFrame:
     return truth.iloc[start::every].reset_index(drop=True)
 
 
+def reconstruction_stage(
+    tape: pd.DataFrame, spec: InstrumentSpec, tas_mps: float, analysis: AnalysisConfig
+) -> pd.DataFrame:
+    """The gust (eq. 1 or the full variant) and the analysed acceleration from the tape channels.
+
+    The one reconstruction of every TR-89 run, simulated or recorded
+    (:mod:`pipeline.experiments.recorded`): run over the whole tape, so that the drift filter has
+    started up before the analysed segment.
+
+    Parameters
+    ----------
+    tape : pandas.DataFrame
+        ``t_s``, ``alpha_vane_rad``, ``q_radps``, ``accel_up_mps2`` at the recorder rate [SI].
+    spec : InstrumentSpec
+        The instrumentation: arm, upwash, gravity sensing, drift filter (and, for
+        ``invert_linear``, the sensor dynamics) [-].
+    tas_mps : float
+        True airspeed of eq. (1) [m/s].
+    analysis : AnalysisConfig
+        The scenario's analysis section (reconstruction and correction) [-].
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``tape`` with ``w_gust_est_mps`` [m/s] and ``accel_up_hp_mps2`` [m/s²] added.
+    """
+    method = analysis.reconstruction
+    correction = analysis.reconstruction_correction
+    tape["w_gust_est_mps"] = reconstruct(tape, tas_mps, spec, method=method, correction=correction)
+    # TR-89 high-passed the acceleration with the gust before A-D: the acceleration gets exactly
+    # the gust's processing (drift filter, and for full or invert_linear the same equalisation)
+    tape["accel_up_hp_mps2"] = analysis_acceleration(
+        tape, spec, method=method, correction=correction
+    )
+    return tape
+
+
 def measurement_stage(scenario: Scenario, truth: pd.DataFrame):
     """Instruments and reconstruction over the whole flight (settling included, so the filters
     have started up by t = 0); returns the spec and the recorder-rate frame of measured channels,
@@ -412,16 +449,8 @@ def measurement_stage(scenario: Scenario, truth: pd.DataFrame):
     spec = scenario.instruments.resolve()
     fs = scenario.sample_rate_hz
     method = scenario.analysis.reconstruction
-    correction = scenario.analysis.reconstruction_correction
     measured = measure(truth, spec, fs, seed_sequence(scenario.seed, "instruments"))
-    measured["w_gust_est_mps"] = reconstruct(
-        measured, scenario.flight.tas_mps, spec, method=method, correction=correction
-    )
-    # TR-89 high-passed the acceleration with the gust before A-D: the acceleration gets exactly
-    # the gust's processing (drift filter, and for full or invert_linear the same equalisation)
-    measured["accel_up_hp_mps2"] = analysis_acceleration(
-        measured, spec, method=method, correction=correction
-    )
+    measured = reconstruction_stage(measured, spec, scenario.flight.tas_mps, scenario.analysis)
     # the truth through the same processing, for figures that compare like with like
     for column, truth_column in (
         ("w_gust_vane_ref_mps", "w_gust_vane_true_mps"),
@@ -444,13 +473,38 @@ def analysis_stage(scenario: Scenario, record: pd.DataFrame, stations: Stations)
         Stations of the flight model, for the vane→wing delay [m].
     """
     a = scenario.analysis
-    dt_s = 1.0 / scenario.sample_rate_hz
-    tas = scenario.flight.tas_mps
-    gust = record["w_gust_est_mps"].to_numpy()
-    accel = record["accel_up_hp_mps2"].to_numpy()
     distance_m = (
         a.vane_to_wing_m if a.vane_to_wing_m is not None else stations.vane_m - stations.wing_ac_m
     )
+    return record_analysis(a, record, scenario.sample_rate_hz, scenario.flight.tas_mps, distance_m)
+
+
+def record_analysis(
+    a: AnalysisConfig,
+    record: pd.DataFrame,
+    sample_rate_hz: float,
+    tas: float,
+    distance_m: float,
+) -> dict[str, Any]:
+    """Spectra, slope and counting meter of an analysed record: the one analysis of every TR-89
+    run, simulated (:func:`analysis_stage`) or recorded (:mod:`pipeline.experiments.recorded`).
+
+    Parameters
+    ----------
+    a : AnalysisConfig
+        The scenario's analysis section [-].
+    record : pandas.DataFrame
+        The analysed record with ``w_gust_est_mps`` and ``accel_up_hp_mps2`` [SI].
+    sample_rate_hz : float
+        Recorder rate [Hz].
+    tas : float
+        True airspeed [m/s].
+    distance_m : float
+        Vane to wing-AC distance l' for the phase correction [m].
+    """
+    dt_s = 1.0 / sample_rate_hz
+    gust = record["w_gust_est_mps"].to_numpy()
+    accel = record["accel_up_hp_mps2"].to_numpy()
     delay_s = vane_to_wing_delay_s(distance_m, tas)
     cross = spectral.akaike(
         gust,
@@ -576,6 +630,74 @@ def counts_table(counts) -> pd.DataFrame:
     return table
 
 
+def analysis_summary(a: AnalysisConfig, analysis: dict[str, Any]) -> dict[str, Any]:
+    """The ``slope``, ``spectral`` and ``counting`` sections of ``summary.json``, shared by the
+    simulated and the recorded run.
+
+    Parameters
+    ----------
+    a : AnalysisConfig
+        The scenario's analysis section [-].
+    analysis : dict
+        Output of :func:`record_analysis` [-].
+    """
+    return {
+        "slope": analysis["slope"].to_dict(),
+        "spectral": {
+            "lags": a.spectral.lags,
+            "window": a.spectral.window,
+            "confidence": a.spectral.confidence,
+            "shift": analysis["cross"].metadata.get("shift"),
+            "n_dof": analysis["cross"].metadata.get("n_dof"),
+            "vane_to_wing_m": analysis["vane_to_wing_m"],
+            "vane_to_wing_delay_s": analysis["vane_to_wing_delay_s"],
+            **_spectral_disclosure(analysis["cross"]),
+            "warnings": list(analysis["cross"].warnings),
+        },
+        "counting": {
+            "level_width_mps": a.counting.level_width_mps,
+            "deadband_mps": a.counting.deadband_mps,
+            "sigma_mps": {k: _finite_or_none(v) for k, v in analysis["counts"].sigma().items()},
+        },
+    }
+
+
+def analysis_tables(analysis: dict[str, Any]) -> dict[str, pd.DataFrame]:
+    """``spectra.parquet`` and ``counts.parquet`` of an analysed record.
+
+    Parameters
+    ----------
+    analysis : dict
+        Output of :func:`record_analysis` [-].
+    """
+    return {"spectra": analysis["spectra"], "counts": counts_table(analysis["counts"])}
+
+
+def analysis_figures(a: AnalysisConfig, analysis: dict[str, Any], tas_mps: float) -> dict:
+    """Fig. 5 (response, coherency, phase with bounds), counting distributions, dead-band study.
+
+    Parameters
+    ----------
+    a : AnalysisConfig
+        The scenario's analysis section [-].
+    analysis : dict
+        Output of :func:`record_analysis` [-].
+    tas_mps : float
+        True airspeed [m/s].
+    """
+    return {
+        "fig5_response": analysis["cross"].plot(
+            tas_mps=tas_mps,
+            delay_s=analysis["vane_to_wing_delay_s"],
+            band_hz=a.spectral.figure_band_hz or a.slope_band_hz,
+            x_name="gust $w_g$",
+            y_name="CG acceleration $a$",
+        ),
+        "counting_distributions": analysis["counts"].plot(),
+        "deadband_study": analysis["deadband"].plot(),
+    }
+
+
 def _timed(times: dict[str, float], name: str, func: Callable, *args):
     started = time.perf_counter()
     try:
@@ -669,23 +791,7 @@ def run_scenario(scenario: Scenario) -> RunResult:
                 timeseries["altitude_m"].iloc[-1] - scenario.flight.altitude_m
             ),
         },
-        "slope": analysis["slope"].to_dict(),
-        "spectral": {
-            "lags": scenario.analysis.spectral.lags,
-            "window": scenario.analysis.spectral.window,
-            "confidence": scenario.analysis.spectral.confidence,
-            "shift": analysis["cross"].metadata.get("shift"),
-            "n_dof": analysis["cross"].metadata.get("n_dof"),
-            "vane_to_wing_m": analysis["vane_to_wing_m"],
-            "vane_to_wing_delay_s": analysis["vane_to_wing_delay_s"],
-            **_spectral_disclosure(analysis["cross"]),
-            "warnings": list(analysis["cross"].warnings),
-        },
-        "counting": {
-            "level_width_mps": scenario.analysis.counting.level_width_mps,
-            "deadband_mps": scenario.analysis.counting.deadband_mps,
-            "sigma_mps": {k: _finite_or_none(v) for k, v in analysis["counts"].sigma().items()},
-        },
+        **analysis_summary(scenario.analysis, analysis),
         "stations_m": {
             "vane": stations.vane_m,
             "wing_ac": stations.wing_ac_m,
@@ -697,21 +803,12 @@ def run_scenario(scenario: Scenario) -> RunResult:
     }
     if budget is not None:
         summary["error_budget"] = budget.to_dict()
-    tables = {"spectra": analysis["spectra"], "counts": counts_table(analysis["counts"])}
+    tables = analysis_tables(analysis)
     figures = {}
     if scenario.outputs.figures:
         started = time.perf_counter()
         figures = {
-            "fig5_response": analysis["cross"].plot(
-                tas_mps=scenario.flight.tas_mps,
-                delay_s=analysis["vane_to_wing_delay_s"],
-                band_hz=scenario.analysis.spectral.figure_band_hz
-                or scenario.analysis.slope_band_hz,
-                x_name="gust $w_g$",
-                y_name="CG acceleration $a$",
-            ),
-            "counting_distributions": analysis["counts"].plot(),
-            "deadband_study": analysis["deadband"].plot(),
+            **analysis_figures(scenario.analysis, analysis, scenario.flight.tas_mps),
             "time_history": time_history_figure(
                 timeseries, method=_method_words(scenario.analysis)
             ),
