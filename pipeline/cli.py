@@ -73,6 +73,12 @@ def _parse_engine(data, path):
     return parse_engine_scenario(data, base_dir=path.parent)
 
 
+def _parse_recorded(data, path):
+    from pipeline.experiments.recorded import parse_recorded_scenario
+
+    return parse_recorded_scenario(data, base_dir=path.parent)
+
+
 def _parse_sweep(data, path):
     from pipeline.sweep import plan_sweep
 
@@ -102,11 +108,18 @@ def _run_engine(scenario, out_dir):
     return run_engine_scenario(scenario, out_dir)
 
 
+def _run_recorded(scenario, out_dir):
+    from pipeline.experiments.recorded import run_recorded_scenario
+
+    return run_recorded_scenario(scenario, out_dir)
+
+
 #: Every kind of gustpipe YAML file, by :func:`pipeline.documents.document_kind`. A new
 #: experiment kind is one entry here.
 DOCUMENT_KINDS: dict[str, DocumentKind] = {
     "gust": DocumentKind(_parse_gust, _run_gust),
     "engine": DocumentKind(_parse_engine, _run_engine),
+    "recorded": DocumentKind(_parse_recorded, _run_recorded),
     "sweep": DocumentKind(_parse_sweep, command="gustpipe sweep FILE", experiment=False),
     "controls": DocumentKind(
         _parse_controls, command="gustpipe study FOLDER --controls DIR", experiment=False
@@ -193,6 +206,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         runner.run(document, out_dir)
     except OutputFolderError as exc:
         return _report_problems([f"--out: {p}" for p in exc.problems])
+    except DocumentError as exc:  # a recorded run's data file changed since it was checked
+        return _report_problems([f"{path}: {p}" for p in exc.problems])
     except (FlightError, StageError) as exc:
         print(f"gustpipe: run failed: {exc}", file=sys.stderr)
         return EXIT_FAILED
@@ -283,6 +298,19 @@ def cmd_scenarios_copy(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_export(args: argparse.Namespace) -> int:
+    """``gustpipe export RUN``: a run's measured channels and a matching recorded scenario."""
+    from pipeline.experiments.recorded import ExportError, export_run
+
+    try:
+        written = export_run(args.run, args.format, args.out, args.units)
+    except ExportError as exc:
+        return _report_problems(exc.problems)
+    for path in written:
+        print(path)
+    return EXIT_OK
+
+
 def cmd_study(args: argparse.Namespace) -> int:
     from pipeline.experiments.study import run_study_command
 
@@ -347,6 +375,22 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--out", help="sweep folder (default sweeps/<name>)")
     sweep.add_argument("--report", action="store_true", help="plot the index against the axes")
     sweep.set_defaults(func=cmd_sweep)
+    export = sub.add_parser(
+        "export",
+        help="write a run's measured channels and a matching 'experiment: recorded' scenario",
+    )
+    export.add_argument("run", help="run folder of a simulated TR-89 (gust) run")
+    export.add_argument("--format", choices=("csv", "parquet"), default="csv", help="data file")
+    export.add_argument(
+        "--out", help="data file (default ./<name>.<format>); the scenario goes beside it as .yaml"
+    )
+    export.add_argument(
+        "--units",
+        choices=("si", "deg-g-kt"),
+        default="si",
+        help="channel units: si (rad, rad/s, m/s^2, m/s) or deg-g-kt (deg, deg/s, g, kt)",
+    )
+    export.set_defaults(func=cmd_export)
     scenarios = sub.add_parser(
         "scenarios", help="list the shipped scenarios; 'copy' copies them out for editing"
     )

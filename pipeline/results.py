@@ -26,6 +26,9 @@ class RunResult:
     summary: dict[str, Any]
     tables: dict[str, pd.DataFrame] = field(default_factory=dict)
     figures: dict[str, Any] = field(default_factory=dict)
+    #: The recorder's tape from its start, settling included: only the measured channels
+    #: (``tape.parquet``, what ``gustpipe export`` writes out); None: not written.
+    tape: pd.DataFrame | None = None
 
 
 def versions() -> dict[str, str]:

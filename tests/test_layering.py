@@ -20,7 +20,8 @@ FLOORS = (
     ("cli",),
     ("sweep",),
     ("experiments",),
-    ("scenario", "instruments", "reconstruct", "analysis", "outputs", "results", "published"),
+    ("scenario", "instruments", "reconstruct", "analysis", "outputs", "results", "published",
+     "flight_record"),
     ("atmosphere", "airframe", "flight", "turbojet", "data", "documents", "interrupts"),
 )
 FLOOR_OF = {room: level for level, rooms in enumerate(FLOORS) for room in rooms}

@@ -38,6 +38,9 @@ from pipeline.reconstruct import (
 from pipeline.results import RunResult, versions
 from pipeline.scenario import AnalysisConfig, Scenario
 
+#: Columns of ``tape.parquet``: what the instrumented airplane records, from the tape's start.
+TAPE_COLUMNS = ("t_s", "alpha_vane_rad", "q_radps", "accel_up_mps2")
+
 #: Independent random streams per stage, derived from the scenario seed (stable across versions).
 SEED_STREAMS = {"turbulence": 0, "instruments": 1}
 
@@ -732,6 +735,7 @@ def run_scenario(scenario: Scenario) -> RunResult:
     gusts = _timed(times, "atmosphere", gust_stage, scenario, stations)
     trim, truth = _timed(times, "flight", flight_stage, scenario, gusts)
     spec, measured = _timed(times, "instruments", measurement_stage, scenario, truth)
+    tape = measured[list(TAPE_COLUMNS)].copy()
     start = int(np.searchsorted(measured["t_s"].to_numpy(), -1e-9))
     measured = measured.iloc[start:].reset_index(drop=True)
     timeseries = record_stage(scenario, truth)
@@ -823,4 +827,5 @@ def run_scenario(scenario: Scenario) -> RunResult:
         summary=summary,
         tables=tables,
         figures=figures,
+        tape=tape,
     )

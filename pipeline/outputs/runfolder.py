@@ -401,6 +401,8 @@ def write_run_folder(result: RunResult, out_dir: str | Path) -> Path:
     """
     with atomic_folder(out_dir, "run", result.scenario.experiment) as staging:
         write_parquet(result.timeseries, staging / "timeseries.parquet")
+        if result.tape is not None:
+            write_parquet(result.tape, staging / "tape.parquet")
         if result.scenario.outputs.recording:
             write_recording(
                 staging / "recording.rrd",
