@@ -183,15 +183,15 @@ def _sha256(path: Path) -> str:
 
 
 def _read_table(path: Path) -> pd.DataFrame:
-    if not path.exists():
-        raise RecordError([f"data.file: {path}: no such file"])
-    if path.is_dir():
-        raise RecordError([f"data.file: {path}: is a folder, not a data file"])
     suffix = path.suffix.lower()
     if suffix not in SUFFIXES:
         raise RecordError(
             [f"data.file: {path.name}: unknown format '{suffix}' (allowed: {', '.join(SUFFIXES)})"]
         )
+    if not path.exists():
+        raise RecordError([f"data.file: {path}: no such file"])
+    if path.is_dir():
+        raise RecordError([f"data.file: {path}: is a folder, not a data file"])
     try:
         if suffix == ".csv":
             # '#' lines are comments (the exported and shipped files label themselves there)

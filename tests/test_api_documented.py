@@ -67,6 +67,8 @@ MODULES = [
     "pipeline.experiments.engine_plants",
     "pipeline.experiments.tr238",
     "pipeline.outputs.engine_report",
+    "pipeline.flight_record",
+    "pipeline.experiments.recorded",
 ]
 
 

@@ -12,6 +12,7 @@ import yaml
 
 from pipeline import cli, data
 from pipeline.experiments.engine import load_engine_scenario, parse_engine_scenario
+from pipeline.experiments.recorded import load_recorded_scenario
 from pipeline.experiments.study import load_controls, load_study_folder
 from pipeline.scenario import ScenarioError, load_scenario, parse_scenario
 from pipeline.sweep import load_sweep, plan_sweep
@@ -47,6 +48,8 @@ def test_every_shipped_scenario_is_listed_once_and_valid():
             assert load_scenario(item.path).name == item.name
         elif item.kind == "engine":
             assert load_engine_scenario(item.path).name == item.name
+        elif item.kind == "recorded":
+            assert load_recorded_scenario(item.path).name == item.name  # data file checked too
         elif item.kind == "controls":
             assert load_controls(item.path).controls  # checked against its study's cases
         else:

@@ -22,8 +22,9 @@ import yaml
 DEFAULT_SCENARIO = "tr89/580m_a.yaml"
 
 #: Scenario kinds, as ``gustpipe scenarios`` lists them (``controls``: a study's negative
-#: controls, run with ``gustpipe study FOLDER --controls DIR``).
-KINDS = ("gust", "engine", "sweep", "controls")
+#: controls, run with ``gustpipe study FOLDER --controls DIR``; ``recorded``: a data file's
+#: analysis, the file shipped beside the scenario).
+KINDS = ("gust", "engine", "recorded", "sweep", "controls")
 
 
 class ShippedScenarioError(ValueError):
@@ -68,6 +69,9 @@ class ShippedScenario:
         One line: the file's ``description:``, else the first sentence of its leading comment.
     path : pathlib.Path
         The file.
+    companions : tuple of str
+        Files the scenario reads, relative to its folder (a recorded scenario's ``data.file``);
+        they are copied with it.
     """
 
     file: str
@@ -75,11 +79,12 @@ class ShippedScenario:
     name: str
     description: str
     path: Path
+    companions: tuple[str, ...] = ()
 
 
 def _kind(data: dict) -> str:
-    if data.get("experiment") == "engine":
-        return "engine"
+    if data.get("experiment") in ("engine", "recorded"):
+        return data["experiment"]
     if any(key in data for key in ("axes", "base", "base_file")):
         return "sweep"
     if "controls_of" in data:
@@ -112,12 +117,17 @@ def _describe(path: Path, file: str) -> ShippedScenario:
     description = data.get("description")
     if not isinstance(description, str) or not description.strip():
         description = _first_sentence(text)
+    kind = _kind(data)
+    companions: tuple[str, ...] = ()
+    if kind == "recorded":
+        companions = (str(data["data"]["file"]),)  # relative, beside the scenario
     return ShippedScenario(
         file=file,
-        kind=_kind(data),
+        kind=kind,
         name=str(data.get("name", path.stem)),
         description=" ".join(description.split()),
         path=path,
+        companions=companions,
     )
 
 
@@ -192,7 +202,8 @@ def copy_shipped(key: str | None, target_dir: str | Path) -> list[Path]:
 
     A single scenario lands as ``target_dir/<file name>``; a folder's or every file keeps its
     path below the shipped folder (``target_dir/tr89/580m_a.yaml``), so that ``gustpipe study
-    target_dir/tr89`` runs it. Every target is checked before anything is written: if one
+    target_dir/tr89`` runs it. A recorded scenario's data file is copied beside it. Every target
+    is checked before anything is written: if one
     exists, nothing is copied. Missing folders are created; the copies are byte-identical.
 
     Parameters
@@ -214,9 +225,12 @@ def copy_shipped(key: str | None, target_dir: str | Path) -> list[Path]:
     """
     selected, keep_paths = select_shipped(key)
     target_dir = Path(target_dir)
-    targets = [
-        (s.path, target_dir / (s.file if keep_paths else Path(s.file).name)) for s in selected
-    ]
+    targets = []
+    for s in selected:
+        target = target_dir / (s.file if keep_paths else Path(s.file).name)
+        targets.append((s.path, target))
+        # a recorded scenario's data file lands beside it, where its relative path points
+        targets += [(s.path.parent / c, target.parent / c) for c in s.companions]
     for _, target in targets:
         blocking = _file_in_the_way(target, target_dir)
         if blocking is not None:

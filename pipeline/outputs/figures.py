@@ -80,10 +80,16 @@ def time_history_figure(timeseries: pd.DataFrame, method: str = "eq. (1)") -> Fi
         if column in timeseries:
             attitude_axes.plot(t, timeseries[column], lw=0.8, label=label)
     attitude_axes.set_ylabel("angle [rad]")
-    attitude_axes.set_xlabel("time from record start t [s]")
+    has_truth = "w_gust_vane_true_mps" in timeseries
+    # a recorded run (no truth) keeps its file's own clock
+    attitude_axes.set_xlabel("time from record start t [s]" if has_truth else "time t [s]")
     attitude_axes.legend(loc="upper right", fontsize=8)
     attitude_axes.set_title("Attitude and vane angle (as recorded)", fontsize="medium")
     for axes in (gust_axes, accel_axes, attitude_axes):
         axes.grid(True, alpha=0.3)
-    figure.suptitle("Time histories: reconstruction and analysed acceleration against the truth")
+    figure.suptitle(
+        "Time histories: reconstruction and analysed acceleration against the truth"
+        if has_truth
+        else "Time histories: reconstructed gust and analysed acceleration (recorded data, no truth)"
+    )
     return figure
