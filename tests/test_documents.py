@@ -309,7 +309,7 @@ def test_document_kind(data, kind):
 def test_validate_knows_every_shipped_file_kind(capsys):
     files = sorted(str(p) for p in (REPO / "scenarios").rglob("*.yaml"))
     kinds = {document_kind(yaml.safe_load(Path(f).read_text())) for f in files}
-    assert kinds == {"gust", "engine", "sweep", "controls"}
+    assert kinds == {"gust", "engine", "recorded", "sweep", "controls"}
     assert main(["validate", *files]) == 0
     assert capsys.readouterr().out.strip() == "ok"
 
@@ -336,7 +336,7 @@ def test_run_refuses_a_sweep_file_and_names_the_command(tmp_path, capsys):
 @pytest.mark.parametrize(
     "text, expected",
     [
-        ("experiment: recorded\nname: x\n", "got 'recorded'"),
+        ("experiment: replay\nname: x\n", "got 'replay'"),
         ("experiment: sweep\nname: x\nbase: {name: b}\n", "got 'sweep'"),  # a shape, no experiment
         ("experiment: false\nname: x\n", "got false"),
         ("experiment: [engine]\nname: x\n", "got ['engine']"),
@@ -347,7 +347,7 @@ def test_an_unknown_experiment_lists_the_known_ones(tmp_path, capsys, text, expe
     path.write_text(text)
     assert main(["validate", str(path)]) == 2
     line = _one_error_line(capsys)
-    assert f"experiment: must be one of 'gust', 'engine', {expected}" in line
+    assert f"experiment: must be one of 'gust', 'engine', 'recorded', {expected}" in line
 
 
 @pytest.mark.parametrize("text, got", [("s\n", "str"), ("- 1\n- 2\n", "list"), ("3\n", "int")])

@@ -45,7 +45,7 @@ SIMULATED = {
 }
 # the numbers the issue asks back, and the tolerance: degrees, g and knots are multiplications
 # by constants, written with Python's shortest round-trip repr, so each sample comes back within
-# an ulp or two; through the estimator that stays below 1e-11 (measured 5e-12 at worst)
+# an ulp or two; through the estimator that stays below 1e-11 (measured 8e-12 at worst, the phase)
 COMPARED = ("gain", "phase_rad", "coherency", "rel_error", "rel_error_total", "p_ww", "p_aa")
 RELATIVE = 1e-9
 
