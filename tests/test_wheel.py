@@ -80,7 +80,7 @@ def wheel(tmp_path_factory) -> Path:
 def test_wheel_carries_the_aircraft_and_every_scenario(wheel):
     with zipfile.ZipFile(wheel) as archive:
         entries = {info.filename: info for info in archive.infolist()}
-        for kind, pattern in (("aircraft", "**/*.xml"), ("scenarios", "**/*.yaml")):
+        for kind, pattern in (("aircraft", "**/*.xml"), ("scenarios", "**/*.yaml"), ("scenarios", "**/*.csv")):
             shipped = sorted((REPO / kind).glob(pattern))
             assert shipped, kind
             for path in shipped:
@@ -145,3 +145,14 @@ def test_installed_wheel_runs_from_an_empty_folder(wheel, tmp_path):
     assert out.stdout.strip() == "runs/one-minus-cosine-3mps"
     assert (empty / "runs" / "one-minus-cosine-3mps" / "summary.json").is_file()
     assert sorted(p.name for p in empty.iterdir()) == ["one_minus_cosine.yaml", "runs"]
+
+    # issue 16: the recorded example's data file rides in the wheel, and its relative data.file
+    # works where the copy lands
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    _run([gustpipe, "scenarios", "copy", "recorded", "."], cwd=mine, env=env)
+    assert sorted(p.name for p in (mine / "recorded").iterdir()) == ["tr89_580m_minute.csv",
+                                                                   "tr89_580m_minute.yaml"]  # fmt: skip
+    out = _run([gustpipe, "run", "recorded/tr89_580m_minute.yaml"], cwd=mine, env=env)
+    assert out.stdout.strip() == "runs/recorded-tr89-580m-minute"
+    assert (mine / "runs" / "recorded-tr89-580m-minute" / "spectra.parquet").is_file()
