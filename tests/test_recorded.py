@@ -118,7 +118,8 @@ def test_round_trip_gives_the_simulated_numbers(round_trip):
     # the truth's reference columns stay with the simulated run
     assert "gain_reference" in simulated and "gain_reference" not in recorded
     pd.testing.assert_frame_equal(
-        pd.read_parquet(run_dir / "counts.parquet"), pd.read_parquet(recorded_dir / "counts.parquet")
+        pd.read_parquet(run_dir / "counts.parquet"),
+        pd.read_parquet(recorded_dir / "counts.parquet"),
     )
     a = json.loads((run_dir / "summary.json").read_text())
     b = json.loads((recorded_dir / "summary.json").read_text())
@@ -226,34 +227,77 @@ def test_control_the_good_flight_runs(tmp_path, capsys):
     [
         ({}, {"file": "nowhere.csv"}, ["data.file", "nowhere.csv", "no such file"]),
         ({}, {"file": "flight.txt"}, ["data.file", "unknown format"]),
-        ({}, {"channels": {"alpha_vane": {"column": "AOA_DEG", "unit": "deg"},
-                           "pitch_rate": {"column": "Q", "unit": "deg/s"},
-                           "accel_up": {"column": "AZ", "unit": "g"},
-                           "tas": {"column": "TAS", "unit": "kt"}}},
-         ["data.channels.alpha_vane.column", "'AOA_DEG'", "columns: 't', 'AOA'"]),
-        ({}, {"channels": {"alpha_vane": {"column": "AOA", "unit": "grad"},
-                           "pitch_rate": {"column": "Q", "unit": "deg/s"},
-                           "accel_up": {"column": "AZ", "unit": "g"},
-                           "tas": {"column": "TAS", "unit": "kt"}}},
-         ["data.channels.alpha_vane.unit", "'rad'", "'deg'"]),
+        (
+            {},
+            {
+                "channels": {
+                    "alpha_vane": {"column": "AOA_DEG", "unit": "deg"},
+                    "pitch_rate": {"column": "Q", "unit": "deg/s"},
+                    "accel_up": {"column": "AZ", "unit": "g"},
+                    "tas": {"column": "TAS", "unit": "kt"},
+                }
+            },
+            ["data.channels.alpha_vane.column", "'AOA_DEG'", "columns: 't', 'AOA'"],
+        ),
+        (
+            {},
+            {
+                "channels": {
+                    "alpha_vane": {"column": "AOA", "unit": "grad"},
+                    "pitch_rate": {"column": "Q", "unit": "deg/s"},
+                    "accel_up": {"column": "AZ", "unit": "g"},
+                    "tas": {"column": "TAS", "unit": "kt"},
+                }
+            },
+            ["data.channels.alpha_vane.unit", "'rad'", "'deg'"],
+        ),
         ({}, {"time": {"column": "t", "unit": "min"}}, ["data.time.unit"]),
-        ({"t": lambda t: np.concatenate([t[:500], t[501:502], t[500:501], t[502:]])}, {},
-         ["data.time.column", "not increasing", "'t'"]),
-        ({"t": lambda t: np.concatenate([t[:500], t[499:500], t[501:]])}, {},
-         ["data.time.column", "duplicated time stamp", "'t'"]),
-        ({"t": lambda t: t + np.where(np.arange(t.size) >= 700, 0.002, 0.0)}, {},
-         ["data.time.column", "uneven sampling", "timing_tolerance"]),
-        ({"Q": lambda q: np.where((np.arange(q.size) >= 300) & (np.arange(q.size) < 303),
-                                  np.nan, q)}, {},
-         ["data.channels.pitch_rate.column", "'Q'", "3 NaN", "bridge_gaps_s"]),
+        (
+            {"t": lambda t: np.concatenate([t[:500], t[501:502], t[500:501], t[502:]])},
+            {},
+            ["data.time.column", "not increasing", "'t'"],
+        ),
+        (
+            {"t": lambda t: np.concatenate([t[:500], t[499:500], t[501:]])},
+            {},
+            ["data.time.column", "duplicated time stamp", "'t'"],
+        ),
+        (
+            {"t": lambda t: t + np.where(np.arange(t.size) >= 700, 0.002, 0.0)},
+            {},
+            ["data.time.column", "uneven sampling", "timing_tolerance"],
+        ),
+        (
+            {
+                "Q": lambda q: np.where(
+                    (np.arange(q.size) >= 300) & (np.arange(q.size) < 303), np.nan, q
+                )
+            },
+            {},
+            ["data.channels.pitch_rate.column", "'Q'", "3 NaN", "bridge_gaps_s"],
+        ),
         ({}, {"segment_s": [2.0, 25.0]}, ["data.segment_s", "outside the record"]),
         ({}, {"segment_s": [2.0, 3.0]}, ["analysis.spectral.lags", "too short"]),
-        ({"AOA": lambda a: np.deg2rad(a) * 0 + 35.0}, {},
-         ["data.channels.alpha_vane.unit", "'AOA'", "is the unit right"]),
+        (
+            {"AOA": lambda a: np.deg2rad(a) * 0 + 35.0},
+            {},
+            ["data.channels.alpha_vane.unit", "'AOA'", "is the unit right"],
+        ),
     ],
-    ids=["missing-file", "format", "missing-column", "unknown-unit", "time-unit",
-         "non-monotonic", "duplicated", "uneven", "nan-gap", "segment-outside", "too-short",
-         "implausible-angle"],  # fmt: skip
+    ids=[
+        "missing-file",
+        "format",
+        "missing-column",
+        "unknown-unit",
+        "time-unit",
+        "non-monotonic",
+        "duplicated",
+        "uneven",
+        "nan-gap",
+        "segment-outside",
+        "too-short",
+        "implausible-angle",
+    ],  # fmt: skip
 )
 def test_bad_data_is_one_line_exit_2_nothing_written(
     tmp_path, capsys, changes, data_changes, needles
@@ -353,8 +397,10 @@ def test_export_refuses_what_it_cannot_or_must_not_write(round_trip, tmp_path, c
     for argv, needle in (
         (["export", str(tmp_path)], "not a gustpipe run folder"),
         (["export", str(run_dir), "--out", str(out)], "exists; nothing written"),
-        (["export", str(run_dir), "--format", "parquet", "--out", str(tmp_path / "x.csv")],
-         "must end in .parquet"),  # fmt: skip
+        (
+            ["export", str(run_dir), "--format", "parquet", "--out", str(tmp_path / "x.csv")],
+            "must end in .parquet",
+        ),  # fmt: skip
     ):
         assert cli.main(argv) == cli.EXIT_BAD_INPUT
         err = capsys.readouterr().err.strip()

@@ -26,6 +26,7 @@ from pydantic import Field, model_validator
 
 from pipeline.documents import DocumentError, read_yaml
 from pipeline.experiments.gust import (
+    _method_words,
     _timed,
     analysis_figures,
     analysis_summary,
@@ -303,11 +304,10 @@ def run_recorded(scenario: RecordedScenario) -> RunResult:
     figures = {}
     if scenario.outputs.figures:
         started = time.perf_counter()
-        words = {"eq1": "eq. (1)", "full": "full (nonlinear) reconstruction"}
         figures = {
             **analysis_figures(scenario.analysis, analysis, record.tas_mps),
             "time_history": time_history_figure(
-                timeseries, method=words[scenario.analysis.reconstruction]
+                timeseries, method=_method_words(scenario.analysis)
             ),
         }
         times["figures"] = round(time.perf_counter() - started, 4)
