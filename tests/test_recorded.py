@@ -14,6 +14,7 @@ import pytest
 import yaml
 from hypothesis import given
 from hypothesis import strategies as st
+from rerun.chunk import RrdReader
 
 from pipeline import cli, data
 from pipeline.experiments.gust import run_scenario
@@ -430,9 +431,16 @@ def test_the_shipped_example_runs_with_figures_and_recording(tmp_path, monkeypat
         "time_history.png"}  # fmt: skip
     counts = read_entity_counts(run / "recording.rrd")
     assert counts["/gust/reconstructed_mps"] == 5500
-    assert {"/measured/alpha_vane_rad", "/measured/q_radps", "/measured/accel_up_mps2"} <= set(
-        counts
-    )
+    measured = ("alpha_vane_rad", "q_radps", "accel_up_mps2", "accel_up_hp_mps2", "tas_mps")
+    assert {f"/measured/{c}" for c in measured} <= set(counts)
+    assert not [path for path in counts if path.startswith("/truth")]  # nothing is truth here
+    index = []  # the reconstructed gust is on the file's own clock: 0 … 54.99 s
+    for chunk in RrdReader(str(run / "recording.rrd")).stream():
+        if chunk.entity_path == "/gust/reconstructed_mps" and not chunk.is_static:
+            batch = chunk.to_record_batch()
+            index.append(np.asarray(batch.column("record_time").cast("int64")))
+    index = np.sort(np.concatenate(index)) * 1e-9
+    assert len(index) == 5500 and index[0] == 0.0 and abs(index[-1] - 54.99) < 1e-9
     # copied out, the data file lands beside the scenario and the copy runs where it lands
     assert cli.main(["scenarios", "copy", example.name, str(tmp_path / "mine")]) == 0
     assert sorted(p.name for p in (tmp_path / "mine").iterdir()) == [

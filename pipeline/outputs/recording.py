@@ -10,7 +10,9 @@ Everything is logged columnar (:func:`rerun.send_columns`), never sample by samp
 - ``/spectra/<quantity>`` log10 of the spectra and the response function against the
   ``frequency_mhz`` sequence timeline (rerun's plots need a timeline; one step is 1 mHz).
 
-Time series use the ``sim_time`` timeline (seconds from the record start).
+Time series use the ``sim_time`` timeline (seconds from the record start); a recorded run's
+(``experiment: recorded``) the ``record_time`` timeline (the data file's own clock), with every
+channel but the gust under ``/measured`` (nothing in it is truth).
 """
 
 from __future__ import annotations
@@ -45,19 +47,21 @@ SPECTRA_COLUMNS = (
 LOG_SPECTRA_COLUMNS = ("p_ww", "p_aa", "gain", "io_ratio", "gain_reference")
 
 
-def entity_path(column: str) -> str:
+def entity_path(column: str, recorded: bool = False) -> str:
     """Entity path of a timeseries column.
 
     Parameters
     ----------
     column : str
         Column name of ``timeseries.parquet``.
+    recorded : bool, optional
+        The column is from recorded data (no truth): every non-gust column is measured.
     """
     if column in GUST_COLUMNS:
         return GUST_COLUMNS[column]
     if "gust" in column:  # airframe-fidelity gust inputs (centreline, lift-equivalent, hooks)
         return f"gust/{column}"
-    if column in MEASURED_COLUMNS:
+    if column in MEASURED_COLUMNS or recorded:
         return f"measured/{column}"
     return f"truth/{column}"
 
@@ -124,6 +128,7 @@ def write_recording(
     spectra: pd.DataFrame | None = None,
     recording_id: str = "gustpipe",
     application_id: str = "gustpipe",
+    recorded: bool = False,
 ) -> None:
     """Write the rerun recording of one run.
 
@@ -139,17 +144,20 @@ def write_recording(
         Recording id (the scenario hash makes repeated runs comparable in the viewer).
     application_id : str
         rerun application id.
+    recorded : bool, optional
+        A recorded run's: the ``record_time`` timeline, every non-gust channel measured.
     """
     import rerun as rr
 
     rec = rr.RecordingStream(application_id, recording_id=recording_id, send_properties=False)
-    times = rr.TimeColumn("sim_time", duration=timeseries["t_s"].to_numpy())
+    timeline = "record_time" if recorded else "sim_time"
+    times = rr.TimeColumn(timeline, duration=timeseries["t_s"].to_numpy())
     for column in timeseries.columns:
         if column == "t_s":
             continue
         values = timeseries[column].to_numpy(dtype=float)
         rr.send_columns(
-            entity_path(column),
+            entity_path(column, recorded),
             indexes=[times],
             columns=rr.Scalars.columns(scalars=values),
             recording=rec,

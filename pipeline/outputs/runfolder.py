@@ -409,6 +409,7 @@ def write_run_folder(result: RunResult, out_dir: str | Path) -> Path:
                 result.timeseries,
                 result.tables.get("spectra"),
                 recording_id=result.summary.get("scenario_hash", result.scenario.name),
+                recorded=result.scenario.experiment == "recorded",
             )
         write_results(
             staging, result.scenario.to_yaml(), result.summary, result.tables, result.figures
