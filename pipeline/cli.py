@@ -339,7 +339,9 @@ def build_parser() -> argparse.ArgumentParser:
     validate = sub.add_parser(
         "validate", help="check scenario and sweep files; print ok or one line per problem"
     )
-    validate.add_argument("files", nargs="+", help="gust, engine scenario or sweep YAML files")
+    validate.add_argument(
+        "files", nargs="+", help="gust, engine or recorded scenario, sweep or controls YAML files"
+    )
     validate.set_defaults(func=cmd_validate)
     schema = sub.add_parser("schema", help="print the scenario JSON schema")
     schema.set_defaults(func=cmd_schema)
