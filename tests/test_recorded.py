@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import math
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -406,6 +407,12 @@ def test_export_refuses_what_it_cannot_or_must_not_write(round_trip, tmp_path, c
         assert cli.main(argv) == cli.EXIT_BAD_INPUT
         err = capsys.readouterr().err.strip()
         assert needle in err and len(err.splitlines()) == 1, err
+    older = tmp_path / "older"  # a run folder written before runs kept their tape
+    shutil.copytree(run_dir, older)
+    (older / "tape.parquet").unlink()
+    assert cli.main(["export", str(older), "--out", str(tmp_path / "x.csv")]) == 2
+    assert "no tape.parquet" in capsys.readouterr().err
+    shutil.rmtree(older)
     with pytest.raises(SystemExit) as stopped:  # argparse's usage errors are exit 2 too
         cli.main(["export", str(run_dir), "--format", "hdf5"])
     assert stopped.value.code == cli.EXIT_BAD_INPUT

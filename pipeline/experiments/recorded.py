@@ -365,10 +365,12 @@ def _read_run(run_dir: Path):
         )
     try:
         scenario = parse_scenario(yaml.safe_load((run_dir / "scenario.yaml").read_text("utf-8")))
-    except (OSError, DocumentError) as exc:
-        raise ExportError(f"{run_dir}/scenario.yaml: cannot be read again ({exc})") from None
-    summary = json.loads((run_dir / "summary.json").read_text(encoding="utf-8"))
-    return pd.read_parquet(tape_path), scenario, summary
+        summary = json.loads((run_dir / "summary.json").read_text(encoding="utf-8"))
+        tape = pd.read_parquet(tape_path)
+    except (OSError, ValueError, yaml.YAMLError) as exc:  # DocumentError is a ValueError
+        words = " ".join(str(exc).split())[:200]
+        raise ExportError(f"{run_dir}: cannot be read again ({words})") from None
+    return tape, scenario, summary
 
 
 def export_run(
