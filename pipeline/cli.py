@@ -379,6 +379,11 @@ def main(argv: list[str] | None = None) -> int:
             detail = f": {interrupt.detail}" if interrupt.detail else ""
             print(f"gustpipe: interrupted ({interrupt.signal_name}){detail}", file=sys.stderr)
             return interrupt.exit_code
+        except BrokenPipeError:
+            # the reader went away (``gustpipe scenarios | head``): nothing left to say to it;
+            # stdout goes to /dev/null so that the interpreter's final flush does not fail again
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+            return 141  # 128 + SIGPIPE, what a shell reports for a killed writer
 
 
 if __name__ == "__main__":

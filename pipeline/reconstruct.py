@@ -692,9 +692,10 @@ class ErrorBudget:
     rms_linear_in_band_mps, rms_residual_in_band_mps : float
         The same two parts over ``band_hz`` only [m/s].
     coherence_min_in_band : float
-        Smallest coherence (squared) between reference and estimate in ``band_hz`` [-].
+        Smallest coherence (squared) between reference and estimate in ``band_hz``; NaN where
+        it is undefined (calm air: the reference is zero) [-].
     coherence_min_at_hz : float
-        Where it occurs [Hz].
+        Where it occurs; NaN with it [Hz].
     error_crosses_gust_hz, residual_crosses_gust_hz : float
         Lowest frequency above ``band_hz[0]`` where the total error's (the residual's) PSD reaches
         the gust's; NaN if it never does below Nyquist [Hz].
@@ -1097,11 +1098,14 @@ def error_budget(
     f_hz, gust_psd, error_psd, linear_psd, residual_psd, chain = _split(
         estimate, ref, sample_rate_hz, nperseg
     )
-    _, coherence = signal.coherence(ref, estimate, fs=sample_rate_hz, nperseg=nperseg)
+    if np.ptp(ref) > 0.0 and np.ptp(estimate) > 0.0:
+        _, coherence = signal.coherence(ref, estimate, fs=sample_rate_hz, nperseg=nperseg)
+    else:  # calm air or a dead channel: coherence is 0/0, undefined rather than a number
+        coherence = np.full(f_hz.shape, np.nan)
     in_band = (f_hz >= band_hz[0]) & (f_hz <= band_hz[1])
     if not np.any(in_band):
         raise ValueError(f"band_hz {band_hz} holds no Welch frequency; use a longer nperseg")
-    worst = np.flatnonzero(in_band)[np.argmin(coherence[in_band])]
+    worst = np.flatnonzero(in_band)[np.argmin(np.nan_to_num(coherence[in_band], nan=np.inf))]
     inverted = None
     if correction == "none":
         inverse_estimate = run(spec, "invert_linear")[1]
@@ -1132,7 +1136,7 @@ def error_budget(
         rms_linear_in_band_mps=_rms(linear_psd, f_hz, band_hz),
         rms_residual_in_band_mps=_rms(residual_psd, f_hz, band_hz),
         coherence_min_in_band=float(coherence[worst]),
-        coherence_min_at_hz=float(f_hz[worst]),
+        coherence_min_at_hz=float(f_hz[worst]) if np.isfinite(coherence[worst]) else np.nan,
         error_crosses_gust_hz=_first_crossing_hz(f_hz, error_psd, gust_psd, band_hz[0]),
         residual_crosses_gust_hz=_first_crossing_hz(f_hz, residual_psd, gust_psd, band_hz[0]),
         inverted=inverted,

@@ -4,7 +4,8 @@ it processes the gust (phase against the linear reference), figures like with li
 
 The TR-89 cases run as shipped (15 s records, the report's analysis); figures and recordings are
 off except for the one case whose figures are checked. The bending mode is tested at the
-shipped damping ζ = 0.03 and at 0.08 (the study's coming estimate is 0.07–0.1).
+shipped damping (``auto``: derived, ζ = 0.070–0.075 over the eight cases) and at ζ = 0.03 (the
+structural-only value the first round typed in: a sharper peak).
 """
 
 from __future__ import annotations
@@ -40,7 +41,7 @@ def _run(path, *, figures=False, damping=None, **changes):
 def tr89_runs():
     runs = {path.stem: _run(path) for path in CASES}
     for name in ("180m_b", "1520m_a"):
-        runs[f"{name} ζ=0.08"] = _run(ROOT / "scenarios" / "tr89" / f"{name}.yaml", damping=0.08)
+        runs[f"{name} ζ=0.03"] = _run(ROOT / "scenarios" / "tr89" / f"{name}.yaml", damping=0.03)
     return runs
 
 
@@ -95,9 +96,10 @@ def test_bending_peak_is_finite_in_every_case(tr89_runs):
         assert np.isfinite(peak) and peak > 0, name
         assert peak > p_aa[index - 1] and peak > p_aa[index + 1], name  # a local maximum
         flanks = ((f_hz >= 4.0) & (f_hz <= 5.0)) | ((f_hz >= 8.5) & (f_hz <= 9.5))
-        # the mode stands out of its flanks: measured 5.6–12× the larger flank at ζ = 0.03,
-        # 1.3–2.7× at 0.08
-        assert peak > (4.0 if "ζ=0.08" not in name else 1.1) * np.max(p_aa[flanks]), name
+        # the mode stands out of its flanks: measured 1.6–3.2× the larger flank at the derived
+        # ζ ≈ 0.07 (15 s records: the flanks scatter by their n ≈ 14 degrees of freedom),
+        # 5.6–8.2× at ζ = 0.03
+        assert peak > (1.2 if "ζ=0.03" not in name else 4.0) * np.max(p_aa[flanks]), name
 
 
 def test_control_the_unprotected_window_would_store_impossible_values(tr89_runs):

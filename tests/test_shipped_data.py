@@ -4,7 +4,10 @@ errors for a missing model, engine or propeller file."""
 
 from __future__ import annotations
 
+import os
 import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -67,6 +70,23 @@ def test_scenarios_lists_kind_name_file_description(capsys):
     assert row.split()[:3] == ["gust", "tr89-580m-a", "tr89/580m_a.yaml"]
     assert row.endswith("(the default of gustpipe run)")
     assert len(lines) == 1 + len(data.shipped_scenarios())
+
+
+def test_a_reader_that_goes_away_gets_no_traceback():
+    # `gustpipe scenarios | head -1`: the reader closes the pipe before the listing is written
+    read_end, write_end = os.pipe()
+    os.close(read_end)
+    finished = subprocess.run(
+        [sys.executable, "-m", "pipeline.cli", "scenarios"],
+        stdout=write_end,
+        stderr=subprocess.PIPE,
+        text=True,
+        env={**os.environ, "PYTHONPATH": str(REPO)},
+        timeout=120,
+    )
+    os.close(write_end)
+    assert finished.stderr == ""
+    assert finished.returncode == 141
 
 
 def test_copy_one_scenario_by_name_or_file(tmp_path, capsys):

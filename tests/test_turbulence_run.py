@@ -83,3 +83,36 @@ def test_turbulent_flight_truth_and_reproducibility():
     # independent seeds: correlation of two 24 000-sample records of L/V = 7.7 s correlation
     # time has a standard error of about sqrt(2 × 7.7 s / 122 s) = 0.36; 0.99 would mean equal
     assert abs(np.corrcoef(gust_this, gust_other)[0, 1]) < 0.99
+
+
+@pytest.mark.parametrize("preset", ["tr89", "ideal"])
+def test_calm_air_run_says_one_line_and_stores_no_number_for_undefined_ratios(tmp_path, preset):
+    # calm air: the true gust is zero, so coherences and correlations against it are 0/0
+    import json
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    repo = Path(__file__).resolve().parent.parent
+    (tmp_path / "calm.yaml").write_text(
+        f"name: calm\nduration_s: 6\nsettle_s: 1\ninstruments: {{preset: {preset}}}\n"
+        "atmosphere: {turbulence: {model: none}}\nanalysis: {spectral: {lags: 50}}\n"
+        "outputs: {recording: false}\n"
+    )
+    finished = subprocess.run(
+        [sys.executable, "-W", "error::RuntimeWarning", "-m", "pipeline.cli", "run", "calm.yaml"]
+        + ["--out", "calm"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        env={**os.environ, "PYTHONPATH": str(repo)},
+        timeout=300,
+    )
+    assert finished.returncode == 0, finished.stderr
+    assert finished.stderr == ""
+    summary = json.loads((tmp_path / "calm" / "summary.json").read_text())
+    assert summary["gust"]["sigma_w_vane_true_mps"] == 0.0
+    budget = summary["error_budget"]
+    assert budget["coherence_min_in_band"] is None  # undefined, not a number
+    assert budget["coherence_min_at_hz"] is None

@@ -275,6 +275,14 @@ def _grid(
     return levels, levels - deadband, levels.copy()
 
 
+def _ratio_or_nan(counts: np.ndarray, reference: float) -> np.ndarray:
+    # no reference counts (a record without crossings): the ratio is undefined, not 0/0's warning
+    counts = np.asarray(counts, dtype=float)
+    if reference == 0:
+        return np.full(counts.shape, np.nan)
+    return counts / reference
+
+
 def _readonly(values) -> np.ndarray:
     array = np.array(values)
     array.setflags(write=False)
@@ -646,7 +654,9 @@ class CountResult:
             rows = frame[frame["distribution"] == name]
             used = float(rows["sigma_used"].iloc[0])
             if name.startswith("amplitude"):
-                ua = np.linspace(0.0, max(6.0, float(np.nanmax(rows["w_over_sigma"]))), 301)
+                finite = rows["w_over_sigma"].to_numpy(dtype=float)
+                finite = finite[np.isfinite(finite)]
+                ua = np.linspace(0.0, max(6.0, float(finite.max(initial=0.0))), 301)
                 ax.plot(ua, ua / 4.0 * np.exp(-(ua**2) / 8.0), color="0.4", label="Rayleigh range")
             else:
                 ax.plot(
@@ -844,12 +854,12 @@ class DeadbandStudy:
     @property
     def n_co_ratio(self) -> np.ndarray:
         """N_co(D)/N_co(S) (Fig. 11) [-]."""
-        return self.n_co / self.n_co_s
+        return _ratio_or_nan(self.n_co, self.n_co_s)
 
     @property
     def sum_np_ratio(self) -> np.ndarray:
         """ΣN_p(D)/ΣN_p(S) (Fig. 12) [-]."""
-        return self.sum_np / self.sum_np_s
+        return _ratio_or_nan(self.sum_np, self.sum_np_s)
 
     @property
     def sigma_c_ratio(self) -> np.ndarray:

@@ -39,10 +39,14 @@ def time_history_figure(timeseries: pd.DataFrame, method: str = "eq. (1)") -> Fi
             error = timeseries[estimate] - timeseries[ref]
             axes.plot(t, error, lw=0.6, color="C3", label=labels[3])
             reference = timeseries[ref].to_numpy()
-            correlation = np.corrcoef(reference, timeseries[estimate].to_numpy())[0, 1]
+            estimated = timeseries[estimate].to_numpy()
+            if np.ptp(reference) > 0.0 and np.ptp(estimated) > 0.0:
+                correlation = f"{np.corrcoef(reference, estimated)[0, 1]:.3f}"
+            else:  # calm air: a constant curve has no correlation
+                correlation = "undefined (a constant signal)"
             axes.set_title(
                 f"rms difference {np.sqrt(np.mean(error**2)):.3g}, "
-                f"correlation {correlation:.3f} (same processing)",
+                f"correlation {correlation} (same processing)",
                 fontsize="medium",
             )
         axes.legend(loc="upper right", fontsize=8, ncol=2)
