@@ -110,15 +110,30 @@ def test_run_interrupted_during_the_flight(tmp_path, signum, code):
 
 @pytest.mark.parametrize("signum, code", [(signal.SIGINT, 130)])
 def test_run_interrupted_while_writing_the_folder(tmp_path, signum, code):
+    # Writing lasts well under a second: on a loaded machine the run can finish between the
+    # staging folder being seen and the signal arriving. Such an attempt must have left a whole
+    # folder and nothing else; the test tries again (at most three times) until it catches one.
     (tmp_path / "s.yaml").write_text(_scenario("write", 3.0, figures=True, recording=True))
     out = tmp_path / "runs"
-    process = _start("run", "s.yaml", "--out", "runs/write", cwd=tmp_path)
-    _wait_for(lambda: bool(_staging(out)), process, poll_s=0.001)
-    returned, lines = _stop(process, signum)
-    assert returned == code
-    _assert_one_interrupt_line(lines, signal.Signals(signum).name)
-    assert _staging(out) == []
-    assert not (out / "write").exists()
+    for attempt in range(3):
+        name = f"write{attempt}"
+        process = _start("run", "s.yaml", "--out", f"runs/{name}", cwd=tmp_path)
+        deadline = time.monotonic() + 120.0
+        while not _staging(out) and process.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.001)
+        if process.poll() is None and not _staging(out):
+            process.kill()
+            pytest.fail("the run neither wrote nor finished within 120 s")
+        returned, lines = _stop(process, signum) if process.poll() is None else (0, [])
+        if process.returncode == 0:  # finished before the signal: a whole folder, no staging
+            assert (out / name / "summary.json").is_file() and _staging(out) == []
+            continue
+        assert returned == code
+        _assert_one_interrupt_line(lines, signal.Signals(signum).name)
+        assert _staging(out) == []
+        assert not (out / name).exists()
+        return
+    pytest.fail("three runs finished before the signal reached them while writing")
 
 
 # -- study ---------------------------------------------------------------------------------------
