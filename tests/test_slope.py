@@ -232,6 +232,8 @@ def test_unknown_keywords_and_bad_values_are_rejected():
             slope.fit(x, DT_S, **kwargs)
     with pytest.raises(ValueError, match="dt_s"):
         slope.fit(x, 0.0)
+    with pytest.raises(ValueError, match="constant"):  # calm air: log of zero ordinates
+        slope.fit(np.full(3000, 0.25), DT_S)
     with pytest.raises(ValueError, match="method"):
         slope.combine([slope.fit(x, DT_S), slope.fit(x, DT_S)], method="median")
     with pytest.raises(ValueError, match="fits"):

@@ -116,3 +116,19 @@ def test_calm_air_run_says_one_line_and_stores_no_number_for_undefined_ratios(tm
     budget = summary["error_budget"]
     assert budget["coherence_min_in_band"] is None  # undefined, not a number
     assert budget["coherence_min_at_hz"] is None
+    if preset != "tr89":
+        return
+    # a study of the calm case: no truth slope to compare with, and still no warning
+    (tmp_path / "study").mkdir()
+    (tmp_path / "study" / "calm.yaml").write_text((tmp_path / "calm.yaml").read_text())
+    finished = subprocess.run(
+        [sys.executable, "-W", "error::RuntimeWarning", "-m", "pipeline.cli", "study", "study"]
+        + ["--out", "calm-study", "--workers", "1"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        env={**os.environ, "PYTHONPATH": str(repo)},
+        timeout=300,
+    )
+    assert finished.returncode == 0, finished.stderr
+    assert "FAILED" not in finished.stderr and "Warning" not in finished.stderr

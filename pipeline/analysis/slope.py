@@ -289,6 +289,8 @@ def fit(
         raise ValueError(f"x must be a 1-D array of at least 16 samples, got shape {data.shape}")
     if not np.all(np.isfinite(data)):
         raise ValueError("x must be finite (no NaN or inf)")
+    if np.ptp(data) == 0.0:  # calm air, a dead channel: a spectrum of zeros has no slope
+        raise ValueError("x is constant: a record without fluctuation has no spectral slope")
     dt_s = spectral._positive_float(dt_s, "dt_s")
     if method not in ("whittle", "loglog"):
         raise ValueError(f"method must be 'whittle' or 'loglog', got {method!r}")

@@ -357,13 +357,16 @@ def _case_from_run(
     slope_fit = slope.fit(
         gust, dt_s, band_hz=analysis.slope_band_hz, method=analysis.slope_method, tas_mps=tas
     )
-    truth_fit = slope.fit(
-        timeseries["w_gust_vane_true_mps"].to_numpy(dtype=float),
-        dt_s,
-        band_hz=analysis.slope_band_hz,
-        method=analysis.slope_method,
-        tas_mps=tas,
-    )
+    truth_vane = timeseries["w_gust_vane_true_mps"].to_numpy(dtype=float)
+    truth_fit = None  # calm air: the true gust is zero and has no slope to compare with
+    if np.ptp(truth_vane) > 0.0:
+        truth_fit = slope.fit(
+            truth_vane,
+            dt_s,
+            band_hz=analysis.slope_band_hz,
+            method=analysis.slope_method,
+            tas_mps=tas,
+        )
     c = analysis.counting
     deadband = counting.deadband_study(
         gust, dt_s, c.level_width_mps, n_levels=c.n_levels, deadband_position=c.deadband_position
