@@ -1181,7 +1181,8 @@ def _prewhitening_plan(mode, records, autocorrelations, parzen_lags, period, n_f
             for n, r in zip(names, before, strict=True)
         )
     why = (
-        f"pilot in-band dynamic range {largest:.3g} > 10² (Appendix A note 7)"
+        f"pilot in-band dynamic range {largest:.3g} ({names[int(np.argmax(before))]}) > 10² "
+        "(Appendix A note 7)"
         if mode == "auto"
         else "AR prewhitening requested"
     )
