@@ -2,6 +2,12 @@
 
 from __future__ import annotations
 
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -85,30 +91,27 @@ def test_turbulent_flight_truth_and_reproducibility():
     assert abs(np.corrcoef(gust_this, gust_other)[0, 1]) < 0.99
 
 
+def _gustpipe_strict(*args: str, cwd) -> subprocess.CompletedProcess:
+    """``gustpipe ARGS`` in a subprocess with every RuntimeWarning an error."""
+    return subprocess.run(
+        [sys.executable, "-W", "error::RuntimeWarning", "-m", "pipeline.cli", *args],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        env={**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parent.parent)},
+        timeout=300,
+    )
+
+
 @pytest.mark.parametrize("preset", ["tr89", "ideal"])
 def test_calm_air_run_says_one_line_and_stores_no_number_for_undefined_ratios(tmp_path, preset):
     # calm air: the true gust is zero, so coherences and correlations against it are 0/0
-    import json
-    import os
-    import subprocess
-    import sys
-    from pathlib import Path
-
-    repo = Path(__file__).resolve().parent.parent
     (tmp_path / "calm.yaml").write_text(
         f"name: calm\nduration_s: 6\nsettle_s: 1\ninstruments: {{preset: {preset}}}\n"
         "atmosphere: {turbulence: {model: none}}\nanalysis: {spectral: {lags: 50}}\n"
         "outputs: {recording: false}\n"
     )
-    finished = subprocess.run(
-        [sys.executable, "-W", "error::RuntimeWarning", "-m", "pipeline.cli", "run", "calm.yaml"]
-        + ["--out", "calm"],
-        cwd=tmp_path,
-        capture_output=True,
-        text=True,
-        env={**os.environ, "PYTHONPATH": str(repo)},
-        timeout=300,
-    )
+    finished = _gustpipe_strict("run", "calm.yaml", "--out", "calm", cwd=tmp_path)
     assert finished.returncode == 0, finished.stderr
     assert finished.stderr == ""
     summary = json.loads((tmp_path / "calm" / "summary.json").read_text())
@@ -121,14 +124,8 @@ def test_calm_air_run_says_one_line_and_stores_no_number_for_undefined_ratios(tm
     # a study of the calm case: no truth slope to compare with, and still no warning
     (tmp_path / "study").mkdir()
     (tmp_path / "study" / "calm.yaml").write_text((tmp_path / "calm.yaml").read_text())
-    finished = subprocess.run(
-        [sys.executable, "-W", "error::RuntimeWarning", "-m", "pipeline.cli", "study", "study"]
-        + ["--out", "calm-study", "--workers", "1"],
-        cwd=tmp_path,
-        capture_output=True,
-        text=True,
-        env={**os.environ, "PYTHONPATH": str(repo)},
-        timeout=300,
+    finished = _gustpipe_strict(
+        "study", "study", "--out", "calm-study", "--workers", "1", cwd=tmp_path
     )
     assert finished.returncode == 0, finished.stderr
     assert "FAILED" not in finished.stderr and "Warning" not in finished.stderr
