@@ -292,7 +292,15 @@ def run_recorded(scenario: RecordedScenario) -> RunResult:
             "method": scenario.analysis.reconstruction,
             "correction": scenario.analysis.reconstruction_correction,
             "tas_mps": record.tas_mps,
-            "drift_highpass": spec.highpass.to_dict() if spec.highpass else None,
+            # full runs the same filter forward and backward (pipeline.reconstruct)
+            "drift_highpass": (
+                {
+                    **spec.highpass.to_dict(),
+                    "zero_phase": scenario.analysis.reconstruction == "full",
+                }
+                if spec.highpass
+                else None
+            ),
             "assumes": ASSUMPTIONS,
         },
         "geometry": geometry.model_dump(mode="json"),
