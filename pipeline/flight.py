@@ -28,14 +28,20 @@ import xml.etree.ElementTree as ET
 from array import array
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field
+from importlib import util as import_util
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import jsbsim
 import numpy as np
-import pandas as pd
-from scipy import optimize
 
 import pipeline.data as package_data
+
+if TYPE_CHECKING:
+    import jsbsim
+    import pandas as pd
+
+# jsbsim, pandas and scipy are imported where a flight needs them, so that checking a scenario's
+# aircraft (``gustpipe validate``) starts at once.
 
 FT_M = 0.3048
 LBF_N = 4.4482216152605
@@ -200,6 +206,8 @@ ENGINE_RPM_PROPERTY = "propulsion/engine[0]/engine-rpm"
 
 def jsbsim_version() -> str:
     """Version of the JSBSim library the flight stage runs."""
+    import jsbsim
+
     return jsbsim.__version__
 
 
@@ -253,13 +261,19 @@ def jsbsim_root() -> Path:
     misses a jsbsim imported from anywhere else (``PYTHONPATH``, ``pip install --target``, an
     environment linked to another); the jsbsim wheel keeps its data next to the module.
     """
-    beside = Path(jsbsim.__file__).resolve().parent
-    if (beside / "aircraft").is_dir():
-        return beside
+    module = import_util.find_spec("jsbsim")  # where it lives, without importing it
+    if module is not None and module.origin is not None:
+        beside = Path(module.origin).resolve().parent
+        if (beside / "aircraft").is_dir():
+            return beside
+    import jsbsim
+
     return Path(jsbsim.get_default_root_dir())
 
 
 def _set_up_exec(aircraft: str, dt_s: float, aircraft_root: Path) -> jsbsim.FGFDMExec:
+    import jsbsim
+
     check_model_files(Path(aircraft_root) / aircraft)
     # JSBSim's banner and load messages go to stdout unless its (static) debug level is 0
     jsbsim.FGJSBBase().debug_lvl = 0
@@ -441,6 +455,8 @@ class Airplane:
         """
         if self.trim_result is not None:
             return self.trim_result  # trimmed already: a second solve would restart the engines
+        from scipy import optimize
+
         fdm = self.fdm
         c = self.condition
         rpm_min, rpm_max, gear = _propeller_governor(self.aircraft_root, self.aircraft)
@@ -698,6 +714,8 @@ class Airplane:
         ) * np.cos(columns["phi_rad"])
         columns["accel_up_true_mps2"] = -(accel_down - self._trim_accel_down_mps2)
         ordered = {name: columns[name] for name in TRUTH_COLUMNS if name in columns}
+        import pandas as pd
+
         return pd.DataFrame({"t_s": start_time_s + steps * self.dt_s, **ordered})
 
     def _check(
@@ -1171,6 +1189,8 @@ class EngineTestCell:
     def _new_exec(self) -> jsbsim.FGFDMExec:
         if self.source == "project":
             return _set_up_exec(self.aircraft, self.dt_s, self.aircraft_root)
+        import jsbsim
+
         jsbsim.FGJSBBase().debug_lvl = 0
         fdm = jsbsim.FGFDMExec(str(jsbsim_root()))
         fdm.set_debug_level(0)

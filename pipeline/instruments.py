@@ -30,12 +30,16 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
-import pandas as pd
 from pydantic import BaseModel, ConfigDict, Field, model_validator
-from scipy import interpolate, signal
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+# scipy and pandas are imported where the measurement needs them: a scenario's instruments
+# section validates without them (``gustpipe validate`` starts at once).
 
 STANDARD_GRAVITY_MPS2 = 9.80665
 
@@ -212,6 +216,8 @@ class HighpassSpec:
         """
         if not sample_rate_hz > 2.0 * self.corner_hz:
             raise ValueError(f"sample_rate_hz must exceed 2·corner_hz, got {sample_rate_hz}")
+        from scipy import signal
+
         return signal.butter(
             self.order, self.corner_hz, btype="highpass", fs=sample_rate_hz, output="sos"
         )
@@ -367,6 +373,8 @@ class InstrumentSpec:
         """Analog anti-vibration low-pass (zeros, poles [rad/s], gain), or None."""
         if self.lowpass_corner_hz is None:
             return None
+        from scipy import signal
+
         corner_radps = 2.0 * np.pi * self.lowpass_corner_hz
         if self.lowpass_kind == "bessel":
             return signal.bessel(
@@ -433,6 +441,8 @@ class InstrumentSpec:
 def _second_order_zpk(natural_frequency_hz: float | None, damping_ratio: float):
     if natural_frequency_hz is None:
         return None
+    from scipy import signal
+
     omega = 2.0 * np.pi * natural_frequency_hz
     zeros, poles, gain = signal.tf2zpk([omega**2], [1.0, 2.0 * damping_ratio * omega, omega**2])
     return zeros, poles, gain
@@ -601,6 +611,8 @@ def analog_response(zpk, frequency_hz) -> np.ndarray:
     frequency_hz = np.asarray(frequency_hz, dtype=float)
     if zpk is None:
         return np.ones_like(frequency_hz, dtype=complex)
+    from scipy import signal
+
     zeros, poles, gain = zpk
     _, response = signal.freqs_zpk(zeros, poles, gain, worN=2.0 * np.pi * frequency_hz)
     return np.asarray(response, dtype=complex)
@@ -631,6 +643,8 @@ def analog_filter(values, zpk, rate_hz: float) -> np.ndarray:
     values = np.asarray(values, dtype=float)
     if zpk is None:
         return values.copy()
+    from scipy import signal
+
     zeros, poles, gain = zpk
     sos = signal.zpk2sos(*signal.bilinear_zpk(zeros, poles, gain, fs=rate_hz))
     state = signal.sosfilt_zi(sos) * values[0]
@@ -709,6 +723,9 @@ def _default_internal_rate_hz(sample_rate_hz: float, max_line_hz: float) -> floa
 
 
 def _fine_truth(truth, sample_rate_hz, spec, internal_rate_hz) -> _FineTruth:
+    import pandas as pd
+    from scipy import interpolate
+
     if not isinstance(truth, pd.DataFrame):
         raise ValueError("truth must be a pandas DataFrame")
     missing = [c for c in TRUTH_COLUMNS if c not in truth.columns]
@@ -834,6 +851,8 @@ def _measure_fine(fine: _FineTruth, spec: InstrumentSpec, seed, sample_rate_hz) 
     ):
         sampled = _record(fine, analog_filter(values, lowpass, rate), delay_s)
         recorded[name] = _quantise(sampled, spec.quantisation_bits, full_scale)
+    import pandas as pd
+
     t_record = fine.t_s[0] + np.arange(len(fine.record_index)) / sample_rate_hz
     return pd.DataFrame({"t_s": t_record, **recorded})
 

@@ -28,8 +28,6 @@ from pydantic import (
 )
 
 import pipeline.data as package_data
-from pipeline import atmosphere
-from pipeline.airframe.bending import STRUCTURAL_DAMPING_RATIO
 from pipeline.documents import DocumentError, as_written, path_part, read_yaml, strict_validate
 from pipeline.flight import check_model_files, jsbsim_root, project_aircraft, shipped_aircraft
 from pipeline.instruments import EFFECT_FIELDS, InstrumentsConfig
@@ -228,7 +226,9 @@ class AirframeConfig(_Section):
         ),
     )
     bending_structural_damping_ratio: float = Field(
-        STRUCTURAL_DAMPING_RATIO,
+        # pipeline.airframe.STRUCTURAL_DAMPING_RATIO, written out so that validating a scenario
+        # does not import the airframe's numerics (tests/test_light_imports.py checks they agree)
+        0.005,
         ge=0.0,
         le=0.2,
         description="Structural part of an 'auto' bending damping (Fearnow, NACA 1952) [-].",
@@ -425,6 +425,8 @@ class Scenario(ScenarioDocument, _Section):
             )
         turbulence = self.atmosphere.turbulence
         if turbulence is not None and turbulence.model != "none":
+            from pipeline import atmosphere  # the MIL laws; not needed to validate a file
+
             height_agl_m = self.flight.altitude_m - self.flight.ground_elevation_m
             law_model = "dryden" if turbulence.model == "dryden" else "von_karman"
             filled = {}
