@@ -684,10 +684,10 @@ def _stream_generators(seed) -> dict[str, np.random.Generator]:
 def _band_limited_noise(rng, n_samples: int, rate_hz: float, asd: float, bandwidth_hz: float):
     # White (one-sided density asd²) from 0 to bandwidth_hz, nothing above: drawn in the frequency
     # domain so the recorded noise does not depend on the internal simulation rate.
+    if asd == 0.0:  # each source has its own stream: not drawing changes no other source
+        return np.zeros(n_samples)
     n_bins = n_samples // 2 + 1
     draws = rng.standard_normal((2, n_bins))
-    if asd == 0.0:
-        return np.zeros(n_samples)
     frequency_hz = np.arange(n_bins) * rate_hz / n_samples
     spectrum = (draws[0] + 1j * draws[1]) * asd * np.sqrt(n_samples * rate_hz / 4.0)
     spectrum[(frequency_hz == 0.0) | (frequency_hz > bandwidth_hz)] = 0.0
@@ -699,10 +699,31 @@ def _band_limited_noise(rng, n_samples: int, rate_hz: float, asd: float, bandwid
 
 @dataclass(frozen=True)
 class _FineTruth:
+    """The truth's cubic spline and the fine grid; columns evaluated when a chain asks for them.
+
+    ``columns('fine')`` holds every fine instant (what a chain with dynamics, noise or a delay
+    simulates), ``columns('record')`` only the recorder instants (a static chain reads the truth
+    there, and evaluating the spline point by point gives the very same values). Each grid is
+    evaluated once and kept, so the error budget's many measurements share it.
+    """
+
     t_s: np.ndarray
     rate_hz: float
     record_index: np.ndarray
-    columns: dict
+    spline: object
+    names: tuple
+    t_truth: np.ndarray
+    rpm: np.ndarray
+    evaluated: dict = dataclasses.field(default_factory=dict, compare=False, repr=False)
+
+    def columns(self, grid: str) -> dict:
+        if grid not in self.evaluated:
+            t_s = self.t_s if grid == "fine" else self.t_s[self.record_index]
+            values = self.spline(t_s)
+            columns = {name: values[:, j] for j, name in enumerate(self.names)}
+            columns["engine_rpm"] = np.interp(t_s, self.t_truth, self.rpm)
+            self.evaluated[grid] = columns
+        return self.evaluated[grid]
 
 
 def _truth_rate_hz(t_s: np.ndarray, name: str) -> float:
@@ -763,10 +784,10 @@ def _fine_truth(truth, sample_rate_hz, spec, internal_rate_hz) -> _FineTruth:
     stacked = np.column_stack([truth[c].to_numpy(dtype=float) for c in names])
     if not np.all(np.isfinite(stacked)) or not np.all(np.isfinite(rpm)):
         raise ValueError("truth holds non-finite values")
-    fine = interpolate.CubicSpline(t_truth, stacked, axis=0)(t_fine)
-    columns = {name: fine[:, j] for j, name in enumerate(names)}
-    columns["engine_rpm"] = np.interp(t_fine, t_truth, rpm)
-    return _FineTruth(t_fine, float(internal_rate_hz), record_index, columns)
+    spline = interpolate.CubicSpline(t_truth, stacked, axis=0)
+    return _FineTruth(
+        t_fine, float(internal_rate_hz), record_index, spline, tuple(names), t_truth, rpm
+    )
 
 
 def _vane_flow_angle_rad(columns: dict, arm_m: float) -> np.ndarray:
@@ -780,14 +801,18 @@ def _vane_flow_angle_rad(columns: dict, arm_m: float) -> np.ndarray:
     return np.arctan2(w_rel, u_rel)
 
 
-def _vibration_mps2(fine: _FineTruth, spec: InstrumentSpec, rng) -> np.ndarray:
+def _vibrates(spec: InstrumentSpec) -> bool:
+    return spec.vibration_shaft_amplitude_mps2 != 0.0 or spec.vibration_blade_amplitude_mps2 != 0.0
+
+
+def _vibration_mps2(columns: dict, rate_hz: float, spec: InstrumentSpec, rng) -> np.ndarray:
     phases = rng.uniform(0.0, 2.0 * np.pi, size=2)
-    if spec.vibration_shaft_amplitude_mps2 == 0.0 and spec.vibration_blade_amplitude_mps2 == 0.0:
-        return np.zeros_like(fine.t_s)
-    shaft_hz = fine.columns["engine_rpm"] / 60.0
+    if not _vibrates(spec):
+        return np.zeros_like(columns["engine_rpm"])
+    shaft_hz = columns["engine_rpm"] / 60.0
     # the phase follows the engine speed history (∫ f dt), so rpm changes sweep the lines
     shaft_cycles = np.concatenate(
-        ([0.0], np.cumsum(0.5 * (shaft_hz[1:] + shaft_hz[:-1])) / fine.rate_hz)
+        ([0.0], np.cumsum(0.5 * (shaft_hz[1:] + shaft_hz[:-1])) / rate_hz)
     )
     blade_ratio = spec.propeller_gear_ratio * spec.propeller_blade_count
     return spec.vibration_shaft_amplitude_mps2 * np.sin(
@@ -797,7 +822,25 @@ def _vibration_mps2(fine: _FineTruth, spec: InstrumentSpec, rng) -> np.ndarray:
     )
 
 
+def _is_static(spec: InstrumentSpec) -> bool:
+    """No dynamics, noise, vibration or delay in any channel: the tape is the truth at the
+    recorder instants, through static gains and the quantiser."""
+    return (
+        spec.vane_natural_frequency_hz is None
+        and spec.gyro_natural_frequency_hz is None
+        and spec.accel_natural_frequency_hz is None
+        and spec.lowpass_corner_hz is None
+        and spec.vane_noise_asd_rad_rthz == 0.0
+        and spec.gyro_noise_asd_radps_rthz == 0.0
+        and spec.accel_noise_asd_mps2_rthz == 0.0
+        and not _vibrates(spec)
+        and spec.alpha_delay_s == spec.q_delay_s == spec.accel_delay_s == 0.0
+    )
+
+
 def _record(fine: _FineTruth, values: np.ndarray, delay_s: float) -> np.ndarray:
+    if len(values) == len(fine.record_index):  # a static chain, read at the instants already
+        return values
     if delay_s == 0.0:
         return values[fine.record_index]
     # the analog signal is smooth on the fine grid (low-passed), so linear interpolation suffices
@@ -815,10 +858,10 @@ def _quantise(values: np.ndarray, bits: int | None, full_scale: float) -> np.nda
 
 def _measure_fine(fine: _FineTruth, spec: InstrumentSpec, seed, sample_rate_hz) -> pd.DataFrame:
     rng = _stream_generators(seed)
-    n_fine, rate = len(fine.t_s), fine.rate_hz
+    columns = fine.columns("record" if _is_static(spec) else "fine")
+    n_fine, rate = len(columns["engine_rpm"]), fine.rate_hz
     nyquist_hz = sample_rate_hz / 2.0
     lowpass = spec.lowpass_zpk()
-    columns = fine.columns
 
     vane = (1.0 + spec.vane_upwash_factor) * _vane_flow_angle_rad(columns, spec.vane_arm_m)
     vane = analog_filter(vane, spec.vane_zpk(), rate)
@@ -836,7 +879,7 @@ def _measure_fine(fine: _FineTruth, spec: InstrumentSpec, seed, sample_rate_hz) 
     if spec.accel_senses_gravity:
         tilt = np.cos(columns["theta_true_rad"]) * np.cos(columns["phi_rad"])
         accel += STANDARD_GRAVITY_MPS2 * (tilt - tilt[0])
-    accel += _vibration_mps2(fine, spec, rng["vibration_phase"])
+    accel += _vibration_mps2(columns, rate, spec, rng["vibration_phase"])
     accel = analog_filter(accel, spec.accel_zpk(), rate)
     accel = (1.0 + spec.accel_scale_factor_error) * accel + spec.accel_bias_mps2
     accel = accel + _band_limited_noise(

@@ -971,6 +971,15 @@ def _rms(psd, f_hz, band=None):
     return float(np.sqrt(np.sum(psd * weights) * step))
 
 
+def _check_run_tape(measured, fine, t0_s: float, sample_rate_hz: float) -> None:
+    if not isinstance(measured, pd.DataFrame) or any(c not in measured for c in _MEASURED):
+        raise ValueError(f"measured must be a DataFrame with columns {list(_MEASURED)}")
+    expected_s = t0_s + np.arange(len(fine.record_index)) / sample_rate_hz
+    t_s = measured["t_s"].to_numpy(dtype=float)
+    if len(t_s) != len(expected_s) or not np.allclose(t_s, expected_s, rtol=0.0, atol=1e-9):
+        raise ValueError("measured must hold the recorder instants of the whole truth")
+
+
 def error_budget(
     truth: pd.DataFrame,
     spec: InstrumentSpec,
@@ -986,6 +995,7 @@ def error_budget(
     internal_rate_hz: float | None = None,
     evaluate_from_s: float | None = None,
     correction: str = "auto",
+    measured: pd.DataFrame | None = None,
 ) -> ErrorBudget:
     """Reconstructed vs true vane gust: linear distortion and residual, and every effect's part.
 
@@ -1027,6 +1037,10 @@ def error_budget(
         settling flight and the filters' start-up are left out); None: the whole record.
     correction : {'auto', 'none', 'invert_linear'}
         Linear-distortion handling of the reconstruction (:func:`resolve_correction`) [-].
+    measured : pandas.DataFrame or None
+        The tape channels the run already recorded, ``measure(truth, spec, sample_rate_hz, seed,
+        internal_rate_hz=internal_rate_hz)``: the budget then does not measure ``spec`` again
+        (the result is bit-identical). None: measured here.
 
     Returns
     -------
@@ -1057,10 +1071,18 @@ def error_budget(
         sample_rate_hz,
     )
 
+    # one measurement per distinct spec (the spec itself also runs with invert_linear)
+    tapes: dict[InstrumentSpec, pd.DataFrame] = {}
+    if measured is not None:
+        _check_run_tape(measured, fine, float(truth["t_s"].iloc[0]), sample_rate_hz)
+        tapes[spec] = measured
+
     def run(run_spec, run_correction=correction):
-        measured = _measure_fine(fine, run_spec, seed, sample_rate_hz)
-        estimate = _reconstruct_with(measured, tas_mps, run_spec, method, highpass, run_correction)
-        return measured, estimate[keep]
+        if run_spec not in tapes:
+            tapes[run_spec] = _measure_fine(fine, run_spec, seed, sample_rate_hz)
+        tape = tapes[run_spec]
+        estimate = _reconstruct_with(tape, tas_mps, run_spec, method, highpass, run_correction)
+        return tape, estimate[keep]
 
     # recorder instants, as measure() stamps them: the first truth time plus k / fs
     times_s = float(truth["t_s"].iloc[0]) + np.arange(n_record) / sample_rate_hz

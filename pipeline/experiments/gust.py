@@ -610,6 +610,7 @@ def run_scenario(scenario: Scenario) -> RunResult:
     gusts = _timed(times, "atmosphere", gust_stage, scenario, stations)
     trim, truth = _timed(times, "flight", flight_stage, scenario, gusts)
     spec, measured = _timed(times, "instruments", measurement_stage, scenario, truth)
+    tape = measured  # the whole flight's tape: the error budget reuses it
     start = int(np.searchsorted(measured["t_s"].to_numpy(), -1e-9))
     measured = measured.iloc[start:].reset_index(drop=True)
     timeseries = record_stage(scenario, truth)
@@ -649,6 +650,7 @@ def run_scenario(scenario: Scenario) -> RunResult:
                 effects=effects,
                 evaluate_from_s=0.0,
                 correction=scenario.analysis.reconstruction_correction,
+                measured=tape,
             ),
         )
     summary = {

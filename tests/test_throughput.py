@@ -1,0 +1,92 @@
+"""What makes a run cheaper must not change what it computes (issue 18).
+
+The instruments read a static chain at the recorder instants only, the error budget reuses the
+run's tape and measures each spec once: every result here must be bit-identical to the full
+computation it replaces.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pandas as pd
+import pytest
+from _synthetic_truth import synthetic_truth
+
+from pipeline import instruments
+from pipeline.instruments import IDEAL, TR89, measure
+from pipeline.reconstruct import error_budget
+
+FS_HZ = 100.0
+TAS_MPS = 75.0
+
+
+@pytest.fixture(scope="module")
+def truth() -> pd.DataFrame:
+    return synthetic_truth(duration_s=20.0, sigma_w_mps=1.0, seed=18)
+
+
+# static chains: upwash, gains, biases, gravity and the quantiser, nothing with memory
+STATIC_SPECS = {
+    "ideal": IDEAL,
+    "gains_and_quantiser": IDEAL.with_effects(
+        on=[
+            "upwash",
+            "gyro_bias",
+            "gyro_scale",
+            "accel_bias",
+            "accel_scale",
+            "accel_gravity",
+            "quantisation",
+        ]
+    ),
+}
+
+
+@pytest.mark.parametrize("name", sorted(STATIC_SPECS))
+def test_a_static_chain_read_at_the_instants_equals_the_fine_grid(truth, name, monkeypatch):
+    spec = STATIC_SPECS[name]
+    assert instruments._is_static(spec)
+    quick = measure(truth, spec, FS_HZ, seed=3)
+    monkeypatch.setattr(instruments, "_is_static", lambda spec: False)  # the fine-grid path
+    full = measure(truth, spec, FS_HZ, seed=3)
+    pd.testing.assert_frame_equal(quick, full, check_exact=True)
+
+
+@pytest.mark.parametrize(
+    "spec",
+    [TR89, IDEAL.with_effects(on=["vane_dynamics"]), dataclasses.replace(IDEAL, q_delay_s=0.004)],
+    ids=["tr89", "vane_dynamics", "delay"],
+)
+def test_a_chain_with_memory_is_not_static(spec):
+    assert not instruments._is_static(spec)
+
+
+def _budget_arrays(budget):
+    return {
+        field.name: getattr(budget, field.name)
+        for field in dataclasses.fields(budget)
+        if isinstance(getattr(budget, field.name), np.ndarray)
+    }
+
+
+@pytest.mark.parametrize("effects", [False, True], ids=["budget", "with_effects"])
+def test_error_budget_reusing_the_runs_tape_is_bit_identical(truth, effects):
+    seed = np.random.SeedSequence(18, spawn_key=(1,))
+    spec = TR89.with_effects(off=["vibration"]) if effects else TR89  # fewer effects: faster
+    kwargs = dict(effects=effects, evaluate_from_s=2.0, correction="none")
+    fresh = error_budget(truth, spec, FS_HZ, seed, TAS_MPS, **kwargs)
+    tape = measure(truth, spec, FS_HZ, seed)
+    reused = error_budget(truth, spec, FS_HZ, seed, TAS_MPS, measured=tape, **kwargs)
+    assert reused.to_dict() == fresh.to_dict()
+    for name, values in _budget_arrays(fresh).items():
+        np.testing.assert_array_equal(_budget_arrays(reused)[name], values, err_msg=name)
+
+
+def test_error_budget_rejects_a_tape_of_other_instants(truth):
+    tape = measure(truth, TR89, FS_HZ, 0)
+    with pytest.raises(ValueError, match="recorder instants"):
+        error_budget(truth, TR89, FS_HZ, 0, TAS_MPS, effects=False, measured=tape.iloc[10:])
+    with pytest.raises(ValueError, match="columns"):
+        error_budget(truth, TR89, FS_HZ, 0, TAS_MPS, effects=False, measured=tape[["t_s"]])
