@@ -92,8 +92,10 @@ def _parse_controls(data, path):
 def _run_gust(scenario, out_dir):
     from pipeline.experiments.gust import run_scenario
     from pipeline.outputs.runfolder import write_run_folder
+    from pipeline.results import process_started_s
 
-    return write_run_folder(run_scenario(scenario), out_dir)
+    # summary.json's total counts from the process start: imports and parsing included
+    return write_run_folder(run_scenario(scenario), out_dir, started_s=process_started_s())
 
 
 def _run_engine(scenario, out_dir):

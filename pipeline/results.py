@@ -6,7 +6,11 @@ neither, so the writers never reach back into an experiment.
 
 from __future__ import annotations
 
+import math
+import os
+import time
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
@@ -18,7 +22,11 @@ if TYPE_CHECKING:
 
 @dataclass(frozen=True)
 class RunResult:
-    """Everything one run produced, ready for the run folder."""
+    """Everything one run produced, ready for the run folder.
+
+    ``started_s`` is the :func:`time.perf_counter` reading when the run began, so that the
+    writer can account for the seconds before it (``summary.json`` ``wall_time_s.startup``).
+    """
 
     scenario: Scenario
     trim: TrimResult
@@ -26,6 +34,20 @@ class RunResult:
     summary: dict[str, Any]
     tables: dict[str, pd.DataFrame] = field(default_factory=dict)
     figures: dict[str, Any] = field(default_factory=dict)
+    started_s: float = math.nan
+
+
+def process_started_s() -> float | None:
+    """The :func:`time.perf_counter` reading at which this process started, or None where the
+    operating system does not say (read from Linux's ``/proc``, to 10 ms) [s]."""
+    try:
+        after_name = Path("/proc/self/stat").read_text().rsplit(")", 1)[1].split()
+        start_ticks = int(after_name[19])  # field 22, starttime, in clock ticks after boot
+        uptime_s = float(Path("/proc/uptime").read_text().split()[0])
+        ticks_per_s = os.sysconf("SC_CLK_TCK")
+    except (OSError, ValueError, IndexError, AttributeError):
+        return None
+    return time.perf_counter() - max(0.0, uptime_s - start_ticks / ticks_per_s)
 
 
 def versions() -> dict[str, str]:

@@ -8,13 +8,18 @@ computation it replaces.
 from __future__ import annotations
 
 import dataclasses
+import json
+import subprocess
+import sys
 
 import numpy as np
 import pandas as pd
 import pytest
+import yaml
 from _synthetic_truth import synthetic_truth
 
-from pipeline import instruments
+from pipeline import cli, instruments
+from pipeline.data import default_scenario
 from pipeline.instruments import IDEAL, TR89, measure
 from pipeline.reconstruct import error_budget
 
@@ -90,3 +95,38 @@ def test_error_budget_rejects_a_tape_of_other_instants(truth):
         error_budget(truth, TR89, FS_HZ, 0, TAS_MPS, effects=False, measured=tape.iloc[10:])
     with pytest.raises(ValueError, match="columns"):
         error_budget(truth, TR89, FS_HZ, 0, TAS_MPS, effects=False, measured=tape[["t_s"]])
+
+
+# -- every second accounted for ---------------------------------------------------------------
+
+
+def test_process_start_is_read_from_the_operating_system():
+    probe = (
+        "import time\n"
+        "from pipeline.results import process_started_s\n"
+        "time.sleep(0.5)\n"
+        "print(time.perf_counter() - process_started_s())\n"
+    )
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True)
+    age_s = float(done.stdout)
+    # slept 0.5 s after an interpreter start and a small import; /proc counts in 10 ms ticks
+    assert 0.49 <= age_s < 0.5 + 5.0
+
+
+def test_summary_wall_times_add_up_to_the_total(tmp_path):
+    data = yaml.safe_load(default_scenario().read_text())
+    data["duration_s"] = 5.0
+    data["outputs"] = {"figures": False, "recording": False}
+    path = tmp_path / "short.yaml"
+    path.write_text(yaml.safe_dump(data))
+    assert cli.main(["run", str(path), "--out", str(tmp_path / "run")]) == 0
+    times = json.loads((tmp_path / "run" / "summary.json").read_text())["wall_time_s"]
+    stages = ("startup", "atmosphere", "trim", "flight", "instruments", "analysis", "reference",
+              "error_budget", "write_tables")  # fmt: skip
+    assert set(stages) <= set(times) and "figures" not in times and "recording" not in times
+    assert all(times[name] >= 0.0 for name in stages)
+    # startup holds this test process's whole life so far; the run after it must be covered too
+    # (what is left is the CLI around the run: folder checks, summary writing)
+    after_startup_s = times["total"] - times["startup"]
+    covered_s = sum(v for name, v in times.items() if name not in ("total", "startup"))
+    assert 0.9 * after_startup_s <= covered_s <= after_startup_s

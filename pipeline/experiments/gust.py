@@ -252,7 +252,9 @@ def gust_stage(scenario: Scenario, stations: Stations) -> GustHistory:
     )
 
 
-def flight_stage(scenario: Scenario, gusts: GustHistory) -> tuple[TrimResult, pd.DataFrame]:
+def flight_stage(
+    scenario: Scenario, gusts: GustHistory, times: dict[str, float] | None = None
+) -> tuple[TrimResult, pd.DataFrame]:
     """Trim and fly; the truth at the simulation rate (settling included) with the station gusts.
 
     The gust hooks of the airframe elements are written every step. With the bending mode the
@@ -268,7 +270,10 @@ def flight_stage(scenario: Scenario, gusts: GustHistory) -> tuple[TrimResult, pd
         The resolved scenario [-].
     gusts : GustHistory
         Output of :func:`gust_stage` [-].
+    times : dict, optional
+        Gets ``trim``, the wall time of the set-up and trim [s].
     """
+    started = time.perf_counter()
     condition = FlightCondition(
         altitude_m=scenario.flight.altitude_m,
         tas_mps=scenario.flight.tas_mps,
@@ -281,6 +286,8 @@ def flight_stage(scenario: Scenario, gusts: GustHistory) -> tuple[TrimResult, pd
         aircraft_root=scenario.aircraft_root(),
     )
     trim = airplane.trim()
+    if times is not None:
+        times["trim"] = round(time.perf_counter() - started, 4)
     inputs = gusts.airframe_gusts
     hooks = dict(inputs.hooks) if inputs is not None else {}
     truth = airplane.fly(
@@ -604,11 +611,13 @@ def run_scenario(scenario: Scenario) -> RunResult:
     pipeline.flight.FlightError
         Trim failure or divergence (the CLI exits 1).
     """
+    started_s = time.perf_counter()
     scenario = scenario.resolved()
     times: dict[str, float] = {}
     stations = STATIONS.get(scenario.aircraft, Stations())
     gusts = _timed(times, "atmosphere", gust_stage, scenario, stations)
-    trim, truth = _timed(times, "flight", flight_stage, scenario, gusts)
+    trim, truth = _timed(times, "flight", flight_stage, scenario, gusts, times)
+    times["flight"] = round(times["flight"] - times["trim"], 4)  # the flying, trim apart
     spec, measured = _timed(times, "instruments", measurement_stage, scenario, truth)
     tape = measured  # the whole flight's tape: the error budget reuses it
     start = int(np.searchsorted(measured["t_s"].to_numpy(), -1e-9))
@@ -653,6 +662,7 @@ def run_scenario(scenario: Scenario) -> RunResult:
                 measured=tape,
             ),
         )
+    started = time.perf_counter()  # the summary's and tables' σ fits are analysis too
     summary = {
         "scenario": scenario.name,
         "scenario_hash": scenario.content_hash(),
@@ -700,6 +710,7 @@ def run_scenario(scenario: Scenario) -> RunResult:
     if budget is not None:
         summary["error_budget"] = budget.to_dict()
     tables = {"spectra": analysis["spectra"], "counts": counts_table(analysis["counts"])}
+    times["analysis"] = round(times["analysis"] + time.perf_counter() - started, 4)
     figures = {}
     if scenario.outputs.figures:
         started = time.perf_counter()
@@ -728,4 +739,5 @@ def run_scenario(scenario: Scenario) -> RunResult:
         summary=summary,
         tables=tables,
         figures=figures,
+        started_s=started_s,
     )

@@ -368,24 +368,47 @@ def write_results(
     figures : dict of str to matplotlib.figure.Figure, optional
         Written as ``figures/<name>.png``.
     """
+    _write_tables(folder, scenario_yaml, tables)
+    _write_figures(folder, figures)
+    _write_summary(folder, summary)
+
+
+def _write_tables(folder: Path, scenario_yaml: str, tables) -> None:
     (folder / "scenario.yaml").write_text(scenario_yaml, encoding="utf-8")
     for name, table in (tables or {}).items():
         write_parquet(table, folder / f"{name}.parquet")
+
+
+def _write_figures(folder: Path, figures) -> None:
     if figures:
         (folder / "figures").mkdir()
         for name, figure in figures.items():
             figure.savefig(folder / "figures" / f"{name}.png", dpi=110)
+
+
+def _write_summary(folder: Path, summary: dict) -> None:
     (folder / "summary.json").write_text(
         json.dumps(json_ready(summary), indent=2, allow_nan=False) + "\n", encoding="utf-8"
     )
 
 
-def write_run_folder(result: RunResult, out_dir: str | Path) -> Path:
+def _since(started_s: float, times: dict, name: str) -> None:
+    times[name] = round(times.get(name, 0.0) + time.perf_counter() - started_s, 4)
+
+
+def write_run_folder(
+    result: RunResult, out_dir: str | Path, *, started_s: float | None = None
+) -> Path:
     """Write every output of a run to ``out_dir`` atomically.
 
     The folder is assembled under a hidden temporary name beside ``out_dir`` and renamed when
     complete; an existing folder of the same name is replaced only then. If anything fails, the
     temporary folder is removed and ``out_dir`` is untouched.
+
+    ``summary.json`` ``wall_time_s`` gets the writer's parts: ``write_tables`` (scenario and
+    Parquet files), ``recording``, ``figures`` (drawing, from the run, plus saving), and, when
+    ``started_s`` is known, ``startup`` (from ``started_s`` to the run's start: imports and
+    parsing) and ``total`` (from ``started_s`` to the summary's writing).
 
     Parameters
     ----------
@@ -393,22 +416,39 @@ def write_run_folder(result: RunResult, out_dir: str | Path) -> Path:
         Output of :func:`pipeline.experiments.gust.run_scenario`.
     out_dir : str or pathlib.Path
         Run folder to create (its parent is created if needed).
+    started_s : float or None
+        :func:`time.perf_counter` reading the total counts from: the process start for
+        ``gustpipe run`` (:func:`pipeline.results.process_started_s`), the case's start in a
+        sweep worker; None: no ``startup`` or ``total`` [s].
 
     Returns
     -------
     pathlib.Path
         The run folder.
     """
+    times = {}
+    if started_s is not None and math.isfinite(result.started_s):
+        times["startup"] = round(result.started_s - started_s, 4)
+    times.update(result.summary.get("wall_time_s", {}))
     with atomic_folder(out_dir, "run", result.scenario.experiment) as staging:
+        started = time.perf_counter()
         write_parquet(result.timeseries, staging / "timeseries.parquet")
+        _write_tables(staging, result.scenario.to_yaml(), result.tables)
+        _since(started, times, "write_tables")
         if result.scenario.outputs.recording:
+            started = time.perf_counter()
             write_recording(
                 staging / "recording.rrd",
                 result.timeseries,
                 result.tables.get("spectra"),
                 recording_id=result.summary.get("scenario_hash", result.scenario.name),
             )
-        write_results(
-            staging, result.scenario.to_yaml(), result.summary, result.tables, result.figures
-        )
+            _since(started, times, "recording")
+        if result.figures:
+            started = time.perf_counter()
+            _write_figures(staging, result.figures)
+            _since(started, times, "figures")
+        if started_s is not None:
+            times["total"] = round(time.perf_counter() - started_s, 4)
+        _write_summary(staging, {**result.summary, "wall_time_s": times})
     return Path(out_dir)

@@ -104,7 +104,7 @@ def execute_case(scenario_data: dict[str, Any], expected_hash: str) -> CaseOutco
             )
         result = run_scenario(scenario)
         with tempfile.TemporaryDirectory(prefix="gustpipe-case-") as scratch:
-            folder = write_run_folder(result, Path(scratch) / scenario.name)
+            folder = write_run_folder(result, Path(scratch) / scenario.name, started_s=started)
             archive = _pack(folder)
     except Exception as exc:  # a failed case is data for the index, not a crash of the sweep
         return CaseOutcome(

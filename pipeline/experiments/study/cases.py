@@ -251,7 +251,7 @@ def _run_case(scenario_data, source, runs_dir, segment_s, started) -> CaseResult
 
     scenario = parse_scenario(scenario_data).resolved()
     result = run_scenario(scenario)
-    run_dir = write_run_folder(result, runs_dir / scenario.name)
+    run_dir = write_run_folder(result, runs_dir / scenario.name, started_s=started)
     return _case_from_run(
         scenario,
         result.timeseries,
