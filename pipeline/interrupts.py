@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import concurrent.futures
 import contextlib
+import importlib
 import multiprocessing
 import os
 import signal
@@ -144,10 +145,12 @@ def _stop_worker(signum, frame) -> None:
     os._exit(128 + signum)
 
 
-def _init_worker() -> None:
+def _init_worker(preload: tuple[str, ...] = ()) -> None:
     # Ctrl-C reaches the whole process group: the parent decides, workers carry on
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _stop_worker)
+    for name in preload:  # loaded already in a forked worker; a spawned one imports them now
+        importlib.import_module(name)
 
 
 def run_in_worker(function, *args):
@@ -184,18 +187,29 @@ def pool_context() -> multiprocessing.context.BaseContext:
     return multiprocessing.get_context()
 
 
-def worker_pool(workers: int) -> concurrent.futures.ProcessPoolExecutor:
+def worker_pool(
+    workers: int, preload: tuple[str, ...] = ()
+) -> concurrent.futures.ProcessPoolExecutor:
     """A local process pool whose workers ignore Ctrl-C and stop cleanly on :func:`stop_pool`.
 
     Parameters
     ----------
     workers : int
         Worker processes, >= 1 [-].
+    preload : tuple of str
+        Modules the calls need, imported here once before the workers start: forked workers
+        inherit them, spawned ones import them in their initializer, so no case pays for them
+        (e.g. :data:`pipeline.experiments.gust.RUN_MODULES`) [-].
     """
     if workers < 1:
         raise ValueError(f"workers must be >= 1, got {workers}")
+    for name in preload:
+        importlib.import_module(name)
     return concurrent.futures.ProcessPoolExecutor(
-        max_workers=workers, mp_context=pool_context(), initializer=_init_worker
+        max_workers=workers,
+        mp_context=pool_context(),
+        initializer=_init_worker,
+        initargs=(tuple(preload),),
     )
 
 

@@ -130,3 +130,51 @@ def test_summary_wall_times_add_up_to_the_total(tmp_path):
     after_startup_s = times["total"] - times["startup"]
     covered_s = sum(v for name, v in times.items() if name not in ("total", "startup"))
     assert 0.9 * after_startup_s <= covered_s <= after_startup_s
+
+
+# -- workers pay start-up once ----------------------------------------------------------------
+
+
+def _loaded(name: str) -> bool:
+    return name in sys.modules
+
+
+def test_worker_pool_loads_the_preload_before_the_workers_start():
+    from pipeline.interrupts import run_in_worker, worker_pool
+
+    name = "colorsys"  # a module nothing here imports
+    sys.modules.pop(name, None)
+    pool = worker_pool(1, preload=(name,))
+    try:
+        assert _loaded(name)  # in this process, so that forked workers inherit it
+        assert pool.submit(run_in_worker, _loaded, name).result(timeout=60)
+    finally:
+        pool.shutdown()
+
+
+_CASE_PROBE = """
+import importlib, json, sys, tempfile, yaml
+from pathlib import Path
+from pipeline.experiments.gust import RUN_MODULES
+for name in RUN_MODULES:
+    importlib.import_module(name)
+before = set(sys.modules)
+from pipeline.data import default_scenario
+from pipeline.experiments.gust import run_scenario
+from pipeline.outputs.runfolder import write_run_folder
+from pipeline.scenario import parse_scenario
+data = yaml.safe_load(default_scenario().read_text())
+data.update(duration_s=3.0, outputs={"figures": False, "recording": False})
+with tempfile.TemporaryDirectory() as scratch:
+    write_run_folder(run_scenario(parse_scenario(data)), Path(scratch) / "run")
+print(json.dumps(sorted(set(sys.modules) - before)))
+"""
+
+
+def test_a_case_after_the_preload_imports_no_library():
+    done = subprocess.run(
+        [sys.executable, "-c", _CASE_PROBE], capture_output=True, text=True, check=True
+    )
+    late = json.loads(done.stdout.strip().splitlines()[-1])
+    libraries = {"scipy", "numpy", "pandas", "pyarrow", "jsbsim", "matplotlib", "pydantic"}
+    assert not [name for name in late if name.split(".")[0] in libraries]

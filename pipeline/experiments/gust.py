@@ -38,6 +38,19 @@ from pipeline.reconstruct import (
 from pipeline.results import RunResult, versions
 from pipeline.scenario import Scenario
 
+#: What a run imports on first use (the flight, the instruments' filters, the writers): a worker
+#: pool loads them once before its workers start (:func:`pipeline.interrupts.worker_pool`).
+RUN_MODULES = (
+    "jsbsim",
+    "scipy.optimize",
+    "scipy.interpolate",
+    "scipy.signal",
+    "pipeline.experiments.gust",
+    "pipeline.outputs.runfolder",
+    "pyarrow.pandas_compat",  # these two: loaded by the first Parquet write
+    "pyarrow.vendored.version",
+)
+
 #: Independent random streams per stage, derived from the scenario seed (stable across versions).
 SEED_STREAMS = {"turbulence": 0, "instruments": 1}
 

@@ -183,7 +183,9 @@ def local_executor(workers: int) -> concurrent.futures.Executor:
         raise ValueError(f"workers must be >= 1, got {workers}")
     if workers == 1:
         return SerialExecutor()
-    return worker_pool(workers)
+    from pipeline.experiments.gust import RUN_MODULES
+
+    return worker_pool(workers, preload=RUN_MODULES)
 
 
 def dask_executor(address: str, timeout_s: float = 10.0):

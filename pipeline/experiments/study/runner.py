@@ -146,7 +146,9 @@ def _run_jobs(jobs, workers: int, results: dict, progress) -> None:
             if progress is not None:
                 progress(results[index], len(results), len(jobs))
         return
-    executor = worker_pool(workers)
+    from pipeline.experiments.gust import RUN_MODULES
+
+    executor = worker_pool(workers, preload=RUN_MODULES)
     try:
         futures = {
             executor.submit(run_in_worker, run_case, *job): index for index, job in enumerate(jobs)
