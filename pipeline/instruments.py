@@ -681,17 +681,88 @@ def _stream_generators(seed) -> dict[str, np.random.Generator]:
     }
 
 
-def _band_limited_noise(rng, n_samples: int, rate_hz: float, asd: float, bandwidth_hz: float):
+def _noise_spectrum(rng, n_samples: int, rate_hz: float, asd: float, bandwidth_hz: float):
     # White (one-sided density asd²) from 0 to bandwidth_hz, nothing above: drawn in the frequency
-    # domain so the recorded noise does not depend on the internal simulation rate.
-    if asd == 0.0:  # each source has its own stream: not drawing changes no other source
-        return np.zeros(n_samples)
+    # domain so the recorded noise does not depend on the internal simulation rate. Returns the
+    # rfft bins of the fine-grid noise and the last non-zero bin (bins 1 … last are non-zero).
     n_bins = n_samples // 2 + 1
     draws = rng.standard_normal((2, n_bins))
     frequency_hz = np.arange(n_bins) * rate_hz / n_samples
     spectrum = (draws[0] + 1j * draws[1]) * asd * np.sqrt(n_samples * rate_hz / 4.0)
     spectrum[(frequency_hz == 0.0) | (frequency_hz > bandwidth_hz)] = 0.0
+    return spectrum, int(np.count_nonzero(frequency_hz <= bandwidth_hz)) - 1
+
+
+def _band_limited_noise(rng, n_samples: int, rate_hz: float, asd: float, bandwidth_hz: float):
+    if asd == 0.0:  # each source has its own stream: not drawing changes no other source
+        return np.zeros(n_samples)
+    spectrum, _ = _noise_spectrum(rng, n_samples, rate_hz, asd, bandwidth_hz)
     return np.fft.irfft(spectrum, n_samples)
+
+
+def _band_limited_values(bins, n_samples: int, start: int, step: int, count: int) -> np.ndarray:
+    """``irfft(spectrum, n_samples)[start + step·j]`` for ``j < count``, where ``bins`` holds
+    the spectrum's bins 1, 2, … and every other bin (DC, Nyquist, above) is zero.
+
+    The fine grid's length is rarely a product of small primes, so its inverse FFT is slow;
+    these few values are a chirp-z transform instead (Bluestein's convolution on a power-of-two
+    FFT), with every phase reduced modulo the period in integers first so that none loses
+    precision: the values agree with the inverse FFT to rounding (tests/test_throughput.py).
+    """
+    n = int(n_samples)
+    bin_index = np.arange(1, len(bins) + 1, dtype=np.int64)
+    out_index = np.arange(count, dtype=np.int64)
+    if len(bins) == 0 or count == 0:
+        return np.zeros(count)
+
+    def turns(numerator, denominator):  # exp(2πi·numerator/denominator), numerator reduced
+        return np.exp(2j * np.pi * (numerator % denominator) / denominator)
+
+    # Σ_u c_u w^{u·j} with k = u + 1, w = exp(2πi·step/n); u·j = (u² + j² − (j − u)²)/2
+    c = bins * turns(bin_index * start, n)
+    u = bin_index - 1
+    lags = np.arange(-(len(bins) - 1), count, dtype=np.int64)
+    size = 1 << int(len(bins) + count - 2).bit_length()
+    folded = np.fft.ifft(
+        np.fft.fft(c * turns(step * u * u, 2 * n), size)
+        * np.fft.fft(np.conj(turns(step * lags * lags, 2 * n)), size)
+    )[len(bins) - 1 : len(bins) - 1 + count]
+    values = folded * turns(step * out_index * out_index, 2 * n) * turns(step * out_index, n)
+    return (2.0 / n) * values.real
+
+
+def _recorded_noise(rng, fine, asd: float, bandwidth_hz: float, lowpass) -> np.ndarray:
+    """The band-limited noise after the analog low-pass, at the recorder instants only: what
+    adding :func:`_band_limited_noise` on the fine grid before the low-pass and sampling gives
+    (the filter is linear), without the fine grid's noise.
+
+    The low-pass's output is its periodic steady state (the spectrum times the discrete
+    filter's response, evaluated at the instants) plus its start-up transient; over the first
+    samples, until the slowest pole has decayed by 10⁻²⁰, the filter is run on the noise itself
+    from the same initial state as :func:`analog_filter`.
+    """
+    from scipy import signal
+
+    n_fine, rate_hz = len(fine.t_s), fine.rate_hz
+    spectrum, last = _noise_spectrum(rng, n_fine, rate_hz, asd, bandwidth_hz)
+    count = len(fine.record_index)
+    step = int(fine.record_index[1]) if count > 1 else 1  # fine samples per recorder sample
+    if lowpass is None:
+        return _band_limited_values(spectrum[1 : last + 1], n_fine, 0, step, count)
+    zeros, poles, gain = signal.bilinear_zpk(*lowpass, fs=rate_hz)
+    sos = signal.zpk2sos(zeros, poles, gain)
+    k = np.arange(1, last + 1)
+    _, response = signal.sosfreqz(sos, worN=2.0 * np.pi * k / n_fine)
+    recorded = _band_limited_values(spectrum[1 : last + 1] * response, n_fine, 0, step, count)
+    slowest = float(np.max(np.abs(poles)))
+    settle = n_fine if slowest >= 1.0 else int(math.ceil(math.log(1e-20) / math.log(slowest)))
+    settle = min(n_fine, settle + 1)
+    early = fine.record_index < settle
+    if np.any(early):
+        noise = _band_limited_values(spectrum[1 : last + 1], n_fine, 0, 1, settle)
+        started = analog_filter(noise, lowpass, rate_hz)
+        recorded[early] = started[fine.record_index[early]]
+    return recorded
 
 
 # --------------------------------------------------------------------------- the measurement
@@ -865,15 +936,9 @@ def _measure_fine(fine: _FineTruth, spec: InstrumentSpec, seed, sample_rate_hz) 
 
     vane = (1.0 + spec.vane_upwash_factor) * _vane_flow_angle_rad(columns, spec.vane_arm_m)
     vane = analog_filter(vane, spec.vane_zpk(), rate)
-    vane = vane + _band_limited_noise(
-        rng["vane_noise"], n_fine, rate, spec.vane_noise_asd_rad_rthz, nyquist_hz
-    )
 
     gyro = analog_filter(columns["q_true_radps"], spec.gyro_zpk(), rate)
     gyro = (1.0 + spec.gyro_scale_factor_error) * gyro + spec.gyro_bias_radps
-    gyro = gyro + _band_limited_noise(
-        rng["gyro_noise"], n_fine, rate, spec.gyro_noise_asd_radps_rthz, nyquist_hz
-    )
 
     accel = columns["accel_up_true_mps2"].copy()
     if spec.accel_senses_gravity:
@@ -882,17 +947,24 @@ def _measure_fine(fine: _FineTruth, spec: InstrumentSpec, seed, sample_rate_hz) 
     accel += _vibration_mps2(columns, rate, spec, rng["vibration_phase"])
     accel = analog_filter(accel, spec.accel_zpk(), rate)
     accel = (1.0 + spec.accel_scale_factor_error) * accel + spec.accel_bias_mps2
-    accel = accel + _band_limited_noise(
-        rng["accel_noise"], n_fine, rate, spec.accel_noise_asd_mps2_rthz, nyquist_hz
-    )
 
     recorded = {}
-    for name, values, delay_s, full_scale in (
-        ("alpha_vane_rad", vane, spec.alpha_delay_s, spec.alpha_full_scale_rad),
-        ("q_radps", gyro, spec.q_delay_s, spec.q_full_scale_radps),
-        ("accel_up_mps2", accel, spec.accel_delay_s, spec.accel_full_scale_mps2),
-    ):
+    for name, values, delay_s, full_scale, noise_asd, stream in (
+        ("alpha_vane_rad", vane, spec.alpha_delay_s, spec.alpha_full_scale_rad,
+         spec.vane_noise_asd_rad_rthz, "vane_noise"),
+        ("q_radps", gyro, spec.q_delay_s, spec.q_full_scale_radps,
+         spec.gyro_noise_asd_radps_rthz, "gyro_noise"),
+        ("accel_up_mps2", accel, spec.accel_delay_s, spec.accel_full_scale_mps2,
+         spec.accel_noise_asd_mps2_rthz, "accel_noise"),
+    ):  # fmt: skip
+        # the noise enters just before the (linear) low-pass: without a delay to interpolate,
+        # it is filtered and sampled on its own at the recorder instants
+        apart = noise_asd != 0.0 and delay_s == 0.0
+        if not apart:
+            values = values + _band_limited_noise(rng[stream], n_fine, rate, noise_asd, nyquist_hz)
         sampled = _record(fine, analog_filter(values, lowpass, rate), delay_s)
+        if apart:
+            sampled = sampled + _recorded_noise(rng[stream], fine, noise_asd, nyquist_hz, lowpass)
         recorded[name] = _quantise(sampled, spec.quantisation_bits, full_scale)
     import pandas as pd
 

@@ -97,6 +97,68 @@ def test_error_budget_rejects_a_tape_of_other_instants(truth):
         error_budget(truth, TR89, FS_HZ, 0, TAS_MPS, effects=False, measured=tape[["t_s"]])
 
 
+# -- the recorded noise without the fine grid's noise ----------------------------------------
+
+
+def _fine_grid(n_fine: int, ratio: int, rate_hz: float = 4000.0):
+    t_s = np.arange(n_fine) / rate_hz
+    record_index = np.arange((n_fine - 1) // ratio + 1) * ratio
+    return instruments._FineTruth(t_s, rate_hz, record_index, None, (), t_s, t_s)
+
+
+@pytest.mark.parametrize(
+    "n_fine, lowpass",
+    [
+        (80_001, TR89.lowpass_zpk()),  # 20 s at 4 kHz: odd length, TR-89's Butterworth
+        (80_000, dataclasses.replace(TR89, lowpass_kind="bessel", lowpass_order=6).lowpass_zpk()),
+        # a 2 Hz corner: the start-up runs over 38 000 fine samples, then the steady state
+        (80_001, dataclasses.replace(TR89, lowpass_corner_hz=2.0).lowpass_zpk()),
+        (40_001, None),
+    ],
+    ids=["butterworth", "bessel_even_length", "slow_lowpass", "no_lowpass"],
+)
+def test_recorded_noise_equals_the_fine_grid_noise_through_the_lowpass(n_fine, lowpass):
+    fine = _fine_grid(n_fine, ratio=40)
+    asd, bandwidth_hz = 2.0e-3, 50.0
+    draws = np.random.SeedSequence(5)
+    # the reference: the whole fine grid's noise (inverse FFT), filtered, sampled
+    noise = instruments._band_limited_noise(np.random.default_rng(draws), n_fine, 4000.0, asd,
+                                            bandwidth_hz)  # fmt: skip
+    reference = instruments.analog_filter(noise, lowpass, 4000.0)[fine.record_index]
+    recorded = instruments._recorded_noise(
+        np.random.default_rng(draws), fine, asd, bandwidth_hz, lowpass
+    )
+    # rounding only: the chirp-z values match the inverse FFT to ~1e-15 of the rms; a filter with
+    # poles near 1 (2 Hz at 4 kHz: 1 - |p| = 1e-3) amplifies the reference's own rounding to
+    # ~2e-11 of the rms (a wrong bin, phase or start-up would be of the order of the rms)
+    np.testing.assert_allclose(recorded, reference, rtol=0.0, atol=1e-10 * np.std(reference))
+
+
+def test_band_limited_values_at_any_progression_match_the_inverse_fft():
+    n = 10_007  # prime
+    spectrum, last = instruments._noise_spectrum(np.random.default_rng(2), n, 4000.0, 1.0, 300.0)
+    full = np.fft.irfft(spectrum, n)
+    values = instruments._band_limited_values(spectrum[1 : last + 1], n, 123, 7, 1200)
+    np.testing.assert_allclose(values, full[123 + 7 * np.arange(1200)], atol=1e-13 * np.std(full))
+
+
+def test_measure_with_the_noise_apart_equals_the_fine_grid_path(truth):
+    # a delay of 1e-12 s sends every channel through the fine-grid noise path (the old
+    # algorithm); it moves the signal by ~1e-10 of its rms, far below the noise (~1e-3 of it)
+    spec = dataclasses.replace(TR89, quantisation_bits=None)
+    apart = measure(truth, spec, FS_HZ, seed=4)
+    delays = dict(alpha_delay_s=1e-12, q_delay_s=1e-12, accel_delay_s=1e-12)
+    fine_grid = measure(truth, dataclasses.replace(spec, **delays), FS_HZ, seed=4)
+    without_noise = measure(
+        truth, spec.with_effects(off=["vane_noise", "gyro_noise", "accel_noise"]), FS_HZ, seed=4
+    )
+    for column in ("alpha_vane_rad", "q_radps", "accel_up_mps2"):
+        noise_rms = np.std(apart[column] - without_noise[column])
+        assert noise_rms > 0.0
+        np.testing.assert_allclose(apart[column], fine_grid[column], rtol=0.0,
+                                   atol=1e-6 * noise_rms)  # fmt: skip
+
+
 # -- every second accounted for ---------------------------------------------------------------
 
 
