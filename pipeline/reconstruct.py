@@ -22,11 +22,14 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pandas as pd
-from matplotlib.figure import Figure
 from scipy import fft, integrate, interpolate, signal
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 # the private helpers let the error budget interpolate the truth once for its ~30 measurements
 from pipeline.instruments import (
@@ -825,6 +828,8 @@ class ErrorBudget:
         """Time histories, the error's two parts against the gust spectrum, the chain's transfer
         function, coherence, and (when computed) the per-effect errors; returns the Figure."""
         with_effects = bool(self.effects)
+        from matplotlib.figure import Figure  # only a run with figures draws
+
         figure = Figure(figsize=(15.0 if with_effects else 11.5, 8.5), layout="constrained")
         mosaic = [["time", "spectra", "effects"], ["chain", "coherence", "effects"]]
         if not with_effects:

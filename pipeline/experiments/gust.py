@@ -28,7 +28,6 @@ from pipeline.flight import (
     TrimResult,
 )
 from pipeline.instruments import measure
-from pipeline.outputs.figures import time_history_figure
 from pipeline.reconstruct import (
     analysis_acceleration,
     processed_truth,
@@ -727,6 +726,8 @@ def run_scenario(scenario: Scenario) -> RunResult:
     figures = {}
     if scenario.outputs.figures:
         started = time.perf_counter()
+        from pipeline.outputs.figures import time_history_figure  # matplotlib: only to draw
+
         figures = {
             "fig5_response": analysis["cross"].plot(
                 tas_mps=scenario.flight.tas_mps,
