@@ -159,6 +159,19 @@ def test_measure_with_the_noise_apart_equals_the_fine_grid_path(truth):
                                    atol=1e-6 * noise_rms)  # fmt: skip
 
 
+def test_deadband_study_fits_only_what_it_reports_and_the_same_numbers():
+    from pipeline.analysis import counting
+
+    record = np.random.default_rng(7).standard_normal(6000)
+    study = counting.deadband_study(record, 0.01, 0.5, n_levels=11)
+    sigma = float(np.std(record))
+    for index, ratio in enumerate(study.deadband_over_sigma):
+        full = counting.count(record, 0.01, 0.5, n_levels=11, deadband=ratio * sigma).sigma()
+        assert study.sigma_c[index] == full["level_crossing"]
+        assert study.sigma_p[index] == full["maxima"]
+    assert study.sigma_c_s == study.sigma_c[0] and study.sigma_p_s == study.sigma_p[0]
+
+
 # -- every second accounted for ---------------------------------------------------------------
 
 

@@ -983,18 +983,18 @@ def deadband_study(
             centre=centre,
             level_units=level_units,
         )
-        sigmas = result.sigma()
+        # the two σ the study reports (sigma() would fit all ten distributions)
         return (
             float(result.level_crossings[result.centre_index]),
             float(result.maxima.sum()),
-            sigmas["level_crossing"],
-            sigmas["maxima"],
+            result._fit("level_crossing")[1],
+            result._fit("maxima")[1],
         )
 
     # level_units applies to level_width and centre; D is always in units of σ(S).
     scale = 1.0 if level_units == "sigma" else sigma_reference
     reference = run(0.0)
-    rows = np.array([run(ratio * scale) for ratio in ratios])
+    rows = np.array([reference if ratio == 0.0 else run(ratio * scale) for ratio in ratios])
     return DeadbandStudy(
         deadband_over_sigma=_readonly(ratios),
         deadband=_readonly(ratios * sigma_reference),
