@@ -30,12 +30,16 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
-import pandas as pd
 from pydantic import BaseModel, ConfigDict, Field, model_validator
-from scipy import interpolate, signal
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+# scipy and pandas are imported where the measurement needs them: a scenario's instruments
+# section validates without them (``gustpipe validate`` starts at once).
 
 STANDARD_GRAVITY_MPS2 = 9.80665
 
@@ -212,6 +216,8 @@ class HighpassSpec:
         """
         if not sample_rate_hz > 2.0 * self.corner_hz:
             raise ValueError(f"sample_rate_hz must exceed 2·corner_hz, got {sample_rate_hz}")
+        from scipy import signal
+
         return signal.butter(
             self.order, self.corner_hz, btype="highpass", fs=sample_rate_hz, output="sos"
         )
@@ -367,6 +373,8 @@ class InstrumentSpec:
         """Analog anti-vibration low-pass (zeros, poles [rad/s], gain), or None."""
         if self.lowpass_corner_hz is None:
             return None
+        from scipy import signal
+
         corner_radps = 2.0 * np.pi * self.lowpass_corner_hz
         if self.lowpass_kind == "bessel":
             return signal.bessel(
@@ -433,6 +441,8 @@ class InstrumentSpec:
 def _second_order_zpk(natural_frequency_hz: float | None, damping_ratio: float):
     if natural_frequency_hz is None:
         return None
+    from scipy import signal
+
     omega = 2.0 * np.pi * natural_frequency_hz
     zeros, poles, gain = signal.tf2zpk([omega**2], [1.0, 2.0 * damping_ratio * omega, omega**2])
     return zeros, poles, gain
@@ -601,6 +611,8 @@ def analog_response(zpk, frequency_hz) -> np.ndarray:
     frequency_hz = np.asarray(frequency_hz, dtype=float)
     if zpk is None:
         return np.ones_like(frequency_hz, dtype=complex)
+    from scipy import signal
+
     zeros, poles, gain = zpk
     _, response = signal.freqs_zpk(zeros, poles, gain, worN=2.0 * np.pi * frequency_hz)
     return np.asarray(response, dtype=complex)
@@ -631,6 +643,8 @@ def analog_filter(values, zpk, rate_hz: float) -> np.ndarray:
     values = np.asarray(values, dtype=float)
     if zpk is None:
         return values.copy()
+    from scipy import signal
+
     zeros, poles, gain = zpk
     sos = signal.zpk2sos(*signal.bilinear_zpk(zeros, poles, gain, fs=rate_hz))
     state = signal.sosfilt_zi(sos) * values[0]
@@ -667,17 +681,88 @@ def _stream_generators(seed) -> dict[str, np.random.Generator]:
     }
 
 
-def _band_limited_noise(rng, n_samples: int, rate_hz: float, asd: float, bandwidth_hz: float):
+def _noise_spectrum(rng, n_samples: int, rate_hz: float, asd: float, bandwidth_hz: float):
     # White (one-sided density asd²) from 0 to bandwidth_hz, nothing above: drawn in the frequency
-    # domain so the recorded noise does not depend on the internal simulation rate.
+    # domain so the recorded noise does not depend on the internal simulation rate. Returns the
+    # rfft bins of the fine-grid noise and the last non-zero bin (bins 1 … last are non-zero).
     n_bins = n_samples // 2 + 1
     draws = rng.standard_normal((2, n_bins))
-    if asd == 0.0:
-        return np.zeros(n_samples)
     frequency_hz = np.arange(n_bins) * rate_hz / n_samples
     spectrum = (draws[0] + 1j * draws[1]) * asd * np.sqrt(n_samples * rate_hz / 4.0)
     spectrum[(frequency_hz == 0.0) | (frequency_hz > bandwidth_hz)] = 0.0
+    return spectrum, int(np.count_nonzero(frequency_hz <= bandwidth_hz)) - 1
+
+
+def _band_limited_noise(rng, n_samples: int, rate_hz: float, asd: float, bandwidth_hz: float):
+    if asd == 0.0:  # each source has its own stream: not drawing changes no other source
+        return np.zeros(n_samples)
+    spectrum, _ = _noise_spectrum(rng, n_samples, rate_hz, asd, bandwidth_hz)
     return np.fft.irfft(spectrum, n_samples)
+
+
+def _band_limited_values(bins, n_samples: int, start: int, step: int, count: int) -> np.ndarray:
+    """``irfft(spectrum, n_samples)[start + step·j]`` for ``j < count``, where ``bins`` holds
+    the spectrum's bins 1, 2, … and every other bin (DC, Nyquist, above) is zero.
+
+    The fine grid's length is rarely a product of small primes, so its inverse FFT is slow;
+    these few values are a chirp-z transform instead (Bluestein's convolution on a power-of-two
+    FFT), with every phase reduced modulo the period in integers first so that none loses
+    precision: the values agree with the inverse FFT to rounding (tests/test_throughput.py).
+    """
+    n = int(n_samples)
+    bin_index = np.arange(1, len(bins) + 1, dtype=np.int64)
+    out_index = np.arange(count, dtype=np.int64)
+    if len(bins) == 0 or count == 0:
+        return np.zeros(count)
+
+    def turns(numerator, denominator):  # exp(2πi·numerator/denominator), numerator reduced
+        return np.exp(2j * np.pi * (numerator % denominator) / denominator)
+
+    # Σ_u c_u w^{u·j} with k = u + 1, w = exp(2πi·step/n); u·j = (u² + j² − (j − u)²)/2
+    c = bins * turns(bin_index * start, n)
+    u = bin_index - 1
+    lags = np.arange(-(len(bins) - 1), count, dtype=np.int64)
+    size = 1 << int(len(bins) + count - 2).bit_length()
+    folded = np.fft.ifft(
+        np.fft.fft(c * turns(step * u * u, 2 * n), size)
+        * np.fft.fft(np.conj(turns(step * lags * lags, 2 * n)), size)
+    )[len(bins) - 1 : len(bins) - 1 + count]
+    values = folded * turns(step * out_index * out_index, 2 * n) * turns(step * out_index, n)
+    return (2.0 / n) * values.real
+
+
+def _recorded_noise(rng, fine, asd: float, bandwidth_hz: float, lowpass) -> np.ndarray:
+    """The band-limited noise after the analog low-pass, at the recorder instants only: what
+    adding :func:`_band_limited_noise` on the fine grid before the low-pass and sampling gives
+    (the filter is linear), without the fine grid's noise.
+
+    The low-pass's output is its periodic steady state (the spectrum times the discrete
+    filter's response, evaluated at the instants) plus its start-up transient; over the first
+    samples, until the slowest pole has decayed by 10⁻²⁰, the filter is run on the noise itself
+    from the same initial state as :func:`analog_filter`.
+    """
+    from scipy import signal
+
+    n_fine, rate_hz = len(fine.t_s), fine.rate_hz
+    spectrum, last = _noise_spectrum(rng, n_fine, rate_hz, asd, bandwidth_hz)
+    count = len(fine.record_index)
+    step = int(fine.record_index[1]) if count > 1 else 1  # fine samples per recorder sample
+    if lowpass is None:
+        return _band_limited_values(spectrum[1 : last + 1], n_fine, 0, step, count)
+    zeros, poles, gain = signal.bilinear_zpk(*lowpass, fs=rate_hz)
+    sos = signal.zpk2sos(zeros, poles, gain)
+    k = np.arange(1, last + 1)
+    _, response = signal.sosfreqz(sos, worN=2.0 * np.pi * k / n_fine)
+    recorded = _band_limited_values(spectrum[1 : last + 1] * response, n_fine, 0, step, count)
+    slowest = float(np.max(np.abs(poles)))
+    settle = n_fine if slowest >= 1.0 else int(math.ceil(math.log(1e-20) / math.log(slowest)))
+    settle = min(n_fine, settle + 1)
+    early = fine.record_index < settle
+    if np.any(early):
+        noise = _band_limited_values(spectrum[1 : last + 1], n_fine, 0, 1, settle)
+        started = analog_filter(noise, lowpass, rate_hz)
+        recorded[early] = started[fine.record_index[early]]
+    return recorded
 
 
 # --------------------------------------------------------------------------- the measurement
@@ -685,10 +770,31 @@ def _band_limited_noise(rng, n_samples: int, rate_hz: float, asd: float, bandwid
 
 @dataclass(frozen=True)
 class _FineTruth:
+    """The truth's cubic spline and the fine grid; columns evaluated when a chain asks for them.
+
+    ``columns('fine')`` holds every fine instant (what a chain with dynamics, noise or a delay
+    simulates), ``columns('record')`` only the recorder instants (a static chain reads the truth
+    there, and evaluating the spline point by point gives the very same values). Each grid is
+    evaluated once and kept, so the error budget's many measurements share it.
+    """
+
     t_s: np.ndarray
     rate_hz: float
     record_index: np.ndarray
-    columns: dict
+    spline: object
+    names: tuple
+    t_truth: np.ndarray
+    rpm: np.ndarray
+    evaluated: dict = dataclasses.field(default_factory=dict, compare=False, repr=False)
+
+    def columns(self, grid: str) -> dict:
+        if grid not in self.evaluated:
+            t_s = self.t_s if grid == "fine" else self.t_s[self.record_index]
+            values = self.spline(t_s)
+            columns = {name: values[:, j] for j, name in enumerate(self.names)}
+            columns["engine_rpm"] = np.interp(t_s, self.t_truth, self.rpm)
+            self.evaluated[grid] = columns
+        return self.evaluated[grid]
 
 
 def _truth_rate_hz(t_s: np.ndarray, name: str) -> float:
@@ -709,6 +815,9 @@ def _default_internal_rate_hz(sample_rate_hz: float, max_line_hz: float) -> floa
 
 
 def _fine_truth(truth, sample_rate_hz, spec, internal_rate_hz) -> _FineTruth:
+    import pandas as pd
+    from scipy import interpolate
+
     if not isinstance(truth, pd.DataFrame):
         raise ValueError("truth must be a pandas DataFrame")
     missing = [c for c in TRUTH_COLUMNS if c not in truth.columns]
@@ -746,10 +855,10 @@ def _fine_truth(truth, sample_rate_hz, spec, internal_rate_hz) -> _FineTruth:
     stacked = np.column_stack([truth[c].to_numpy(dtype=float) for c in names])
     if not np.all(np.isfinite(stacked)) or not np.all(np.isfinite(rpm)):
         raise ValueError("truth holds non-finite values")
-    fine = interpolate.CubicSpline(t_truth, stacked, axis=0)(t_fine)
-    columns = {name: fine[:, j] for j, name in enumerate(names)}
-    columns["engine_rpm"] = np.interp(t_fine, t_truth, rpm)
-    return _FineTruth(t_fine, float(internal_rate_hz), record_index, columns)
+    spline = interpolate.CubicSpline(t_truth, stacked, axis=0)
+    return _FineTruth(
+        t_fine, float(internal_rate_hz), record_index, spline, tuple(names), t_truth, rpm
+    )
 
 
 def _vane_flow_angle_rad(columns: dict, arm_m: float) -> np.ndarray:
@@ -763,14 +872,18 @@ def _vane_flow_angle_rad(columns: dict, arm_m: float) -> np.ndarray:
     return np.arctan2(w_rel, u_rel)
 
 
-def _vibration_mps2(fine: _FineTruth, spec: InstrumentSpec, rng) -> np.ndarray:
+def _vibrates(spec: InstrumentSpec) -> bool:
+    return spec.vibration_shaft_amplitude_mps2 != 0.0 or spec.vibration_blade_amplitude_mps2 != 0.0
+
+
+def _vibration_mps2(columns: dict, rate_hz: float, spec: InstrumentSpec, rng) -> np.ndarray:
     phases = rng.uniform(0.0, 2.0 * np.pi, size=2)
-    if spec.vibration_shaft_amplitude_mps2 == 0.0 and spec.vibration_blade_amplitude_mps2 == 0.0:
-        return np.zeros_like(fine.t_s)
-    shaft_hz = fine.columns["engine_rpm"] / 60.0
+    if not _vibrates(spec):
+        return np.zeros_like(columns["engine_rpm"])
+    shaft_hz = columns["engine_rpm"] / 60.0
     # the phase follows the engine speed history (∫ f dt), so rpm changes sweep the lines
     shaft_cycles = np.concatenate(
-        ([0.0], np.cumsum(0.5 * (shaft_hz[1:] + shaft_hz[:-1])) / fine.rate_hz)
+        ([0.0], np.cumsum(0.5 * (shaft_hz[1:] + shaft_hz[:-1])) / rate_hz)
     )
     blade_ratio = spec.propeller_gear_ratio * spec.propeller_blade_count
     return spec.vibration_shaft_amplitude_mps2 * np.sin(
@@ -780,7 +893,25 @@ def _vibration_mps2(fine: _FineTruth, spec: InstrumentSpec, rng) -> np.ndarray:
     )
 
 
+def _is_static(spec: InstrumentSpec) -> bool:
+    """No dynamics, noise, vibration or delay in any channel: the tape is the truth at the
+    recorder instants, through static gains and the quantiser."""
+    return (
+        spec.vane_natural_frequency_hz is None
+        and spec.gyro_natural_frequency_hz is None
+        and spec.accel_natural_frequency_hz is None
+        and spec.lowpass_corner_hz is None
+        and spec.vane_noise_asd_rad_rthz == 0.0
+        and spec.gyro_noise_asd_radps_rthz == 0.0
+        and spec.accel_noise_asd_mps2_rthz == 0.0
+        and not _vibrates(spec)
+        and spec.alpha_delay_s == spec.q_delay_s == spec.accel_delay_s == 0.0
+    )
+
+
 def _record(fine: _FineTruth, values: np.ndarray, delay_s: float) -> np.ndarray:
+    if len(values) == len(fine.record_index):  # a static chain, read at the instants already
+        return values
     if delay_s == 0.0:
         return values[fine.record_index]
     # the analog signal is smooth on the fine grid (low-passed), so linear interpolation suffices
@@ -798,42 +929,45 @@ def _quantise(values: np.ndarray, bits: int | None, full_scale: float) -> np.nda
 
 def _measure_fine(fine: _FineTruth, spec: InstrumentSpec, seed, sample_rate_hz) -> pd.DataFrame:
     rng = _stream_generators(seed)
-    n_fine, rate = len(fine.t_s), fine.rate_hz
+    columns = fine.columns("record" if _is_static(spec) else "fine")
+    n_fine, rate = len(columns["engine_rpm"]), fine.rate_hz
     nyquist_hz = sample_rate_hz / 2.0
     lowpass = spec.lowpass_zpk()
-    columns = fine.columns
 
     vane = (1.0 + spec.vane_upwash_factor) * _vane_flow_angle_rad(columns, spec.vane_arm_m)
     vane = analog_filter(vane, spec.vane_zpk(), rate)
-    vane = vane + _band_limited_noise(
-        rng["vane_noise"], n_fine, rate, spec.vane_noise_asd_rad_rthz, nyquist_hz
-    )
 
     gyro = analog_filter(columns["q_true_radps"], spec.gyro_zpk(), rate)
     gyro = (1.0 + spec.gyro_scale_factor_error) * gyro + spec.gyro_bias_radps
-    gyro = gyro + _band_limited_noise(
-        rng["gyro_noise"], n_fine, rate, spec.gyro_noise_asd_radps_rthz, nyquist_hz
-    )
 
     accel = columns["accel_up_true_mps2"].copy()
     if spec.accel_senses_gravity:
         tilt = np.cos(columns["theta_true_rad"]) * np.cos(columns["phi_rad"])
         accel += STANDARD_GRAVITY_MPS2 * (tilt - tilt[0])
-    accel += _vibration_mps2(fine, spec, rng["vibration_phase"])
+    accel += _vibration_mps2(columns, rate, spec, rng["vibration_phase"])
     accel = analog_filter(accel, spec.accel_zpk(), rate)
     accel = (1.0 + spec.accel_scale_factor_error) * accel + spec.accel_bias_mps2
-    accel = accel + _band_limited_noise(
-        rng["accel_noise"], n_fine, rate, spec.accel_noise_asd_mps2_rthz, nyquist_hz
-    )
 
     recorded = {}
-    for name, values, delay_s, full_scale in (
-        ("alpha_vane_rad", vane, spec.alpha_delay_s, spec.alpha_full_scale_rad),
-        ("q_radps", gyro, spec.q_delay_s, spec.q_full_scale_radps),
-        ("accel_up_mps2", accel, spec.accel_delay_s, spec.accel_full_scale_mps2),
-    ):
+    for name, values, delay_s, full_scale, noise_asd, stream in (
+        ("alpha_vane_rad", vane, spec.alpha_delay_s, spec.alpha_full_scale_rad,
+         spec.vane_noise_asd_rad_rthz, "vane_noise"),
+        ("q_radps", gyro, spec.q_delay_s, spec.q_full_scale_radps,
+         spec.gyro_noise_asd_radps_rthz, "gyro_noise"),
+        ("accel_up_mps2", accel, spec.accel_delay_s, spec.accel_full_scale_mps2,
+         spec.accel_noise_asd_mps2_rthz, "accel_noise"),
+    ):  # fmt: skip
+        # the noise enters just before the (linear) low-pass: without a delay to interpolate,
+        # it is filtered and sampled on its own at the recorder instants
+        apart = noise_asd != 0.0 and delay_s == 0.0
+        if not apart:
+            values = values + _band_limited_noise(rng[stream], n_fine, rate, noise_asd, nyquist_hz)
         sampled = _record(fine, analog_filter(values, lowpass, rate), delay_s)
+        if apart:
+            sampled = sampled + _recorded_noise(rng[stream], fine, noise_asd, nyquist_hz, lowpass)
         recorded[name] = _quantise(sampled, spec.quantisation_bits, full_scale)
+    import pandas as pd
+
     t_record = fine.t_s[0] + np.arange(len(fine.record_index)) / sample_rate_hz
     return pd.DataFrame({"t_s": t_record, **recorded})
 
