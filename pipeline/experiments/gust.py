@@ -28,7 +28,6 @@ from pipeline.flight import (
     TrimResult,
 )
 from pipeline.instruments import InstrumentSpec, measure
-from pipeline.outputs.figures import time_history_figure
 from pipeline.reconstruct import (
     analysis_acceleration,
     processed_truth,
@@ -40,6 +39,19 @@ from pipeline.scenario import AnalysisConfig, Scenario
 
 #: Columns of ``tape.parquet``: what the instrumented airplane records, from the tape's start.
 TAPE_COLUMNS = ("t_s", "alpha_vane_rad", "q_radps", "accel_up_mps2")
+
+#: What a run imports on first use (the flight, the instruments' filters, the writers): a worker
+#: pool loads them once before its workers start (:func:`pipeline.interrupts.worker_pool`).
+RUN_MODULES = (
+    "jsbsim",
+    "scipy.optimize",
+    "scipy.interpolate",
+    "scipy.signal",
+    "pipeline.experiments.gust",
+    "pipeline.outputs.runfolder",
+    "pyarrow.pandas_compat",  # these two: loaded by the first Parquet write
+    "pyarrow.vendored.version",
+)
 
 #: Independent random streams per stage, derived from the scenario seed (stable across versions).
 SEED_STREAMS = {"turbulence": 0, "instruments": 1}
@@ -255,7 +267,9 @@ def gust_stage(scenario: Scenario, stations: Stations) -> GustHistory:
     )
 
 
-def flight_stage(scenario: Scenario, gusts: GustHistory) -> tuple[TrimResult, pd.DataFrame]:
+def flight_stage(
+    scenario: Scenario, gusts: GustHistory, times: dict[str, float] | None = None
+) -> tuple[TrimResult, pd.DataFrame]:
     """Trim and fly; the truth at the simulation rate (settling included) with the station gusts.
 
     The gust hooks of the airframe elements are written every step. With the bending mode the
@@ -271,7 +285,10 @@ def flight_stage(scenario: Scenario, gusts: GustHistory) -> tuple[TrimResult, pd
         The resolved scenario [-].
     gusts : GustHistory
         Output of :func:`gust_stage` [-].
+    times : dict, optional
+        Gets ``trim``, the wall time of the set-up and trim [s].
     """
+    started = time.perf_counter()
     condition = FlightCondition(
         altitude_m=scenario.flight.altitude_m,
         tas_mps=scenario.flight.tas_mps,
@@ -284,6 +301,8 @@ def flight_stage(scenario: Scenario, gusts: GustHistory) -> tuple[TrimResult, pd
         aircraft_root=scenario.aircraft_root(),
     )
     trim = airplane.trim()
+    if times is not None:
+        times["trim"] = round(time.perf_counter() - started, 4)
     inputs = gusts.airframe_gusts
     hooks = dict(inputs.hooks) if inputs is not None else {}
     truth = airplane.fly(
@@ -729,13 +748,16 @@ def run_scenario(scenario: Scenario) -> RunResult:
     pipeline.flight.FlightError
         Trim failure or divergence (the CLI exits 1).
     """
+    started_s = time.perf_counter()
     scenario = scenario.resolved()
     times: dict[str, float] = {}
     stations = STATIONS.get(scenario.aircraft, Stations())
     gusts = _timed(times, "atmosphere", gust_stage, scenario, stations)
-    trim, truth = _timed(times, "flight", flight_stage, scenario, gusts)
+    trim, truth = _timed(times, "flight", flight_stage, scenario, gusts, times)
+    times["flight"] = round(times["flight"] - times["trim"], 4)  # the flying, trim apart
     spec, measured = _timed(times, "instruments", measurement_stage, scenario, truth)
-    tape = measured[list(TAPE_COLUMNS)].copy()
+    tape = measured  # the whole flight's tape: the error budget reuses it
+    recorder_tape = measured[list(TAPE_COLUMNS)].copy()  # tape.parquet: what export writes out
     start = int(np.searchsorted(measured["t_s"].to_numpy(), -1e-9))
     measured = measured.iloc[start:].reset_index(drop=True)
     timeseries = record_stage(scenario, truth)
@@ -775,8 +797,10 @@ def run_scenario(scenario: Scenario) -> RunResult:
                 effects=effects,
                 evaluate_from_s=0.0,
                 correction=scenario.analysis.reconstruction_correction,
+                measured=tape,
             ),
         )
+    started = time.perf_counter()  # the summary's and tables' σ fits are analysis too
     summary = {
         "scenario": scenario.name,
         "scenario_hash": scenario.content_hash(),
@@ -808,9 +832,12 @@ def run_scenario(scenario: Scenario) -> RunResult:
     if budget is not None:
         summary["error_budget"] = budget.to_dict()
     tables = analysis_tables(analysis)
+    times["analysis"] = round(times["analysis"] + time.perf_counter() - started, 4)
     figures = {}
     if scenario.outputs.figures:
         started = time.perf_counter()
+        from pipeline.outputs.figures import time_history_figure  # matplotlib: only to draw
+
         figures = {
             **analysis_figures(scenario.analysis, analysis, scenario.flight.tas_mps),
             "time_history": time_history_figure(
@@ -827,5 +854,6 @@ def run_scenario(scenario: Scenario) -> RunResult:
         summary=summary,
         tables=tables,
         figures=figures,
-        tape=tape,
+        started_s=started_s,
+        tape=recorder_tape,
     )

@@ -45,7 +45,6 @@ from pipeline.flight_record import (
     read_record,
 )
 from pipeline.instruments import IDEAL
-from pipeline.outputs.figures import time_history_figure
 from pipeline.outputs.runfolder import (
     output_kind,
     write_file_atomic,
@@ -269,6 +268,7 @@ def run_recorded(scenario: RecordedScenario) -> RunResult:
     pipeline.experiments.gust.StageError
         An analysis that cannot be computed from this record.
     """
+    started_s = time.perf_counter()
     scenario = scenario.resolved()
     times: dict[str, float] = {}
     record = _timed(times, "read", read_record, scenario.data)
@@ -312,6 +312,8 @@ def run_recorded(scenario: RecordedScenario) -> RunResult:
     figures = {}
     if scenario.outputs.figures:
         started = time.perf_counter()
+        from pipeline.outputs.figures import time_history_figure  # matplotlib: only to draw
+
         figures = {
             **analysis_figures(scenario.analysis, analysis, record.tas_mps),
             "time_history": time_history_figure(
@@ -326,10 +328,13 @@ def run_recorded(scenario: RecordedScenario) -> RunResult:
         summary=summary,
         tables=analysis_tables(analysis),
         figures=figures,
+        started_s=started_s,
     )
 
 
-def run_recorded_scenario(scenario: RecordedScenario, out_dir: str | Path) -> Path:
+def run_recorded_scenario(
+    scenario: RecordedScenario, out_dir: str | Path, *, started_s: float | None = None
+) -> Path:
     """Run a recorded scenario and write its run folder (what ``gustpipe run`` calls).
 
     Parameters
@@ -338,8 +343,11 @@ def run_recorded_scenario(scenario: RecordedScenario, out_dir: str | Path) -> Pa
         From :func:`load_recorded_scenario`.
     out_dir : str or pathlib.Path
         Run folder to write.
+    started_s : float or None
+        :func:`time.perf_counter` reading of the process start, for ``wall_time_s.startup`` and
+        ``total`` (:func:`pipeline.outputs.runfolder.write_run_folder`) [s].
     """
-    return write_run_folder(run_recorded(scenario), out_dir)
+    return write_run_folder(run_recorded(scenario), out_dir, started_s=started_s)
 
 
 # -- export -----------------------------------------------------------------------------------

@@ -104,7 +104,7 @@ def execute_case(scenario_data: dict[str, Any], expected_hash: str) -> CaseOutco
             )
         result = run_scenario(scenario)
         with tempfile.TemporaryDirectory(prefix="gustpipe-case-") as scratch:
-            folder = write_run_folder(result, Path(scratch) / scenario.name)
+            folder = write_run_folder(result, Path(scratch) / scenario.name, started_s=started)
             archive = _pack(folder)
     except Exception as exc:  # a failed case is data for the index, not a crash of the sweep
         return CaseOutcome(
@@ -183,7 +183,9 @@ def local_executor(workers: int) -> concurrent.futures.Executor:
         raise ValueError(f"workers must be >= 1, got {workers}")
     if workers == 1:
         return SerialExecutor()
-    return worker_pool(workers)
+    from pipeline.experiments.gust import RUN_MODULES
+
+    return worker_pool(workers, preload=RUN_MODULES)
 
 
 def dask_executor(address: str, timeout_s: float = 10.0):
