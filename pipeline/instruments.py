@@ -752,7 +752,22 @@ def _fine_truth(truth, sample_rate_hz, spec, internal_rate_hz) -> _FineTruth:
     return _FineTruth(t_fine, float(internal_rate_hz), record_index, columns)
 
 
-def _vane_flow_angle_rad(columns: dict, arm_m: float) -> np.ndarray:
+#: Truth columns :func:`vane_flow_angle_rad` reads.
+VANE_FLOW_COLUMNS = (
+    "u_body_mps", "w_body_mps", "q_true_radps", "theta_true_rad", "phi_rad", "w_gust_vane_true_mps"
+)
+
+
+def vane_flow_angle_rad(columns, arm_m: float) -> np.ndarray:
+    """True flow angle at the boom tip, before upwash and vane dynamics [rad].
+
+    Parameters
+    ----------
+    columns : mapping or pandas.DataFrame
+        Truth with the columns of :data:`VANE_FLOW_COLUMNS` (SI).
+    arm_m : float
+        Boom-tip distance ahead of the CG [m].
+    """
     theta, phi = columns["theta_true_rad"], columns["phi_rad"]
     gust = columns["w_gust_vane_true_mps"]
     # air velocity relative to the boom tip, body axes: CG velocity + ω × (l, 0, 0) − gust
@@ -803,7 +818,7 @@ def _measure_fine(fine: _FineTruth, spec: InstrumentSpec, seed, sample_rate_hz) 
     lowpass = spec.lowpass_zpk()
     columns = fine.columns
 
-    vane = (1.0 + spec.vane_upwash_factor) * _vane_flow_angle_rad(columns, spec.vane_arm_m)
+    vane = (1.0 + spec.vane_upwash_factor) * vane_flow_angle_rad(columns, spec.vane_arm_m)
     vane = analog_filter(vane, spec.vane_zpk(), rate)
     vane = vane + _band_limited_noise(
         rng["vane_noise"], n_fine, rate, spec.vane_noise_asd_rad_rthz, nyquist_hz

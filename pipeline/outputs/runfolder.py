@@ -407,6 +407,8 @@ def write_run_folder(result: RunResult, out_dir: str | Path) -> Path:
                 result.timeseries,
                 result.tables.get("spectra"),
                 recording_id=result.summary.get("scenario_hash", result.scenario.name),
+                recording_name=result.scenario.name,
+                instruments=result.scenario.instruments.resolve(),
             )
         write_results(
             staging, result.scenario.to_yaml(), result.summary, result.tables, result.figures
