@@ -79,6 +79,16 @@ def _parse_sweep(data, path):
     return plan_sweep(data, base_dir=path.parent)
 
 
+def _parse_controls(data, path):
+    from pipeline.documents import DocumentError
+    from pipeline.experiments.study import StudyInputError, parse_controls
+
+    try:
+        return parse_controls(data, path)
+    except StudyInputError as exc:
+        raise DocumentError(exc.problems) from None
+
+
 def _run_gust(scenario, out_dir):
     from pipeline.experiments.gust import run_scenario
     from pipeline.outputs.runfolder import write_run_folder
@@ -98,6 +108,9 @@ DOCUMENT_KINDS: dict[str, DocumentKind] = {
     "gust": DocumentKind(_parse_gust, _run_gust),
     "engine": DocumentKind(_parse_engine, _run_engine),
     "sweep": DocumentKind(_parse_sweep, command="gustpipe sweep FILE", experiment=False),
+    "controls": DocumentKind(
+        _parse_controls, command="gustpipe study FOLDER --controls DIR", experiment=False
+    ),
 }
 
 
@@ -306,6 +319,16 @@ def build_parser() -> argparse.ArgumentParser:
     study.add_argument("folder", help="folder of scenario YAML files (e.g. scenarios/tr89/)")
     study.add_argument("--out", help="study folder (default studies/<folder name>)")
     study.add_argument("--workers", type=int, help="parallel worker processes (default: cores)")
+    study.add_argument(
+        "--controls",
+        metavar="DIR",
+        help="also run the negative controls of DIR/controls.yaml (e.g. scenarios/tr89_controls/)",
+    )
+    study.add_argument(
+        "--fresh",
+        action="store_true",
+        help="fly every case again (default: reuse run folders of the same resolved scenario)",
+    )
     study.set_defaults(func=cmd_study)
     view = sub.add_parser("view", help="open a run's recording.rrd in the rerun viewer")
     view.add_argument("run", help="run folder (or an .rrd file)")

@@ -29,6 +29,7 @@ from pydantic import (
 
 import pipeline.data as package_data
 from pipeline import atmosphere
+from pipeline.airframe.bending import STRUCTURAL_DAMPING_RATIO
 from pipeline.documents import DocumentError, as_written, path_part, read_yaml, strict_validate
 from pipeline.flight import check_model_files, jsbsim_root, project_aircraft, shipped_aircraft
 from pipeline.instruments import EFFECT_FIELDS, InstrumentsConfig
@@ -219,12 +220,26 @@ class AirframeConfig(_Section):
     bending_frequency_hz: float = Field(
         6.5, ge=1.0, le=30.0, description="Natural frequency of the wing first bending mode [Hz]."
     )
-    bending_damping_ratio: float = Field(
-        0.03,
-        ge=0.001,
-        le=0.5,
-        description="Total in-flight damping ratio of the bending mode (structural + aerodynamic) [-].",
+    bending_damping_ratio: float | Literal["auto"] = Field(
+        "auto",
+        description=(
+            "Total in-flight damping ratio of the bending mode [-], 0.001-0.5; 'auto': derived at "
+            "the flight condition, structural + the model's aerodynamic damping (docs/airframe.md)."
+        ),
     )
+    bending_structural_damping_ratio: float = Field(
+        STRUCTURAL_DAMPING_RATIO,
+        ge=0.0,
+        le=0.2,
+        description="Structural part of an 'auto' bending damping (Fearnow, NACA 1952) [-].",
+    )
+
+    @field_validator("bending_damping_ratio")
+    @classmethod
+    def _damping_range(cls, value):
+        if value != "auto" and not 0.001 <= value <= 0.5:
+            raise ValueError("must be 'auto' or a number within 0.001 … 0.5")
+        return value
 
 
 class SpectralConfig(_Section):
@@ -232,6 +247,21 @@ class SpectralConfig(_Section):
     window: Literal["W1", "W2", "W3", "TR238"] = "W2"
     confidence: float = Field(0.95, gt=0.5, lt=1.0, description="Confidence level δ [-].")
     shift: int | Literal["auto"] = Field("auto", description="Lag shift k [samples] or 'auto'.")
+    prewhiten: Literal["auto", "ar", "difference", "none"] = Field(
+        "auto",
+        description="Prewhitening: 'auto' (an AR filter where a channel's in-band range > 10²), "
+        "'ar' (always), 'difference' (first differences) or 'none'.",
+    )
+    figure_band_hz: tuple[float, float] | None = Field(
+        None, description="Frequency range of Fig. 5 [Hz]; None: the analysis band slope_band_hz."
+    )
+
+    @field_validator("figure_band_hz")
+    @classmethod
+    def _figure_band(cls, band: tuple[float, float] | None) -> tuple[float, float] | None:
+        if band is not None and not 0.0 < band[0] < band[1]:
+            raise ValueError("must be [low, high] with 0 < low < high")
+        return band
 
 
 class CountingConfig(_Section):
@@ -261,6 +291,12 @@ class ErrorBudgetConfig(_Section):
 class AnalysisConfig(_Section):
     reconstruction: Literal["eq1", "full"] = Field(
         "eq1", description="TR-89 eq. (1) as printed, or the improved nonlinear variant."
+    )
+    reconstruction_correction: Literal["auto", "none", "invert_linear"] = Field(
+        "auto",
+        description="Remove the chain's known linear distortion (sensor dynamics, low-pass phase, "
+        "channel delays) from every channel before the reconstruction and the analysis: "
+        "'invert_linear'; 'none'; 'auto': none for eq1, invert_linear for full.",
     )
     vane_to_wing_m: float | None = Field(
         None,
@@ -353,6 +389,11 @@ class Scenario(ScenarioDocument, _Section):
             raise ValueError(
                 f"analysis.slope_band_hz: upper edge must be <= Nyquist {nyquist:g} Hz"
             )
+        figure_band = self.analysis.spectral.figure_band_hz
+        if figure_band is not None and figure_band[0] >= nyquist:
+            raise ValueError(
+                f"analysis.spectral.figure_band_hz: lower edge must be < Nyquist {nyquist:g} Hz"
+            )
         return self
 
     # -- derived ------------------------------------------------------------------------------
@@ -377,6 +418,11 @@ class Scenario(ScenarioDocument, _Section):
             **explicit,
         )
         update = {"instruments": instruments}
+        if self.analysis.reconstruction_correction == "auto":
+            correction = "invert_linear" if self.analysis.reconstruction == "full" else "none"
+            update["analysis"] = self.analysis.model_copy(
+                update={"reconstruction_correction": correction}
+            )
         turbulence = self.atmosphere.turbulence
         if turbulence is not None and turbulence.model != "none":
             height_agl_m = self.flight.altitude_m - self.flight.ground_elevation_m

@@ -31,7 +31,13 @@ MODULES = [
     "pipeline.outputs.figures",
     "pipeline.outputs.report",
     "pipeline.outputs.study_figures",
-    "pipeline.experiments.study",
+    "pipeline.experiments.study.statistics",
+    "pipeline.experiments.study.cases",
+    "pipeline.experiments.study.findings",
+    "pipeline.experiments.study.result",
+    "pipeline.experiments.study.runner",
+    "pipeline.experiments.study.controls",
+    "pipeline.experiments.study.command",
     "pipeline.sweep.command",
     "pipeline.sweep.spec",
     "pipeline.sweep.execute",
@@ -56,6 +62,11 @@ MODULES = [
     "pipeline.analysis.identify.resonance",
     "pipeline.data",
     "pipeline.turbojet.gas", "pipeline.turbojet.maps", "pipeline.turbojet.cycle", "pipeline.turbojet.linear", "pipeline.turbojet.simulate", "pipeline.turbojet.testcell", "pipeline.turbojet.tools.steady_line",
+    "pipeline.turbojet.instruments",
+    "pipeline.turbojet.linear_plant",
+    "pipeline.experiments.engine_plants",
+    "pipeline.experiments.tr238",
+    "pipeline.outputs.engine_report",
 ]
 
 

@@ -96,8 +96,12 @@ shapes; ``"record"`` uses the record's standard deviation.
   15 s record has few counts.
 - ``amplitude_pos``, ``amplitude_neg``, ``amplitude`` (both pooled): the narrow-band range law,
   E[h²] = 8σ² for a Rayleigh-distributed rise h, with h = A·Δw: σ = Δw·sqrt(ΣN·A²/(8ΣN)). Exact
-  for a narrow-band Gaussian with fine levels; low for broad-band signals, whose rises are small
-  (Table 3's amplitude column is the lowest).
+  for a narrow-band Gaussian with fine levels; low for broad-band signals, whose rises are small.
+- ``amplitude_rise``: TR-89's convention. Appendix B calls the number of levels passed between
+  two maxima the excursion's amplitude (振幅), so the rise A·Δw is taken as a Rayleigh amplitude,
+  E[a²] = 2σ²: σ = Δw·sqrt(ΣN·A²/(2ΣN)), twice the range law. For a narrow-band Gaussian it
+  gives 2σ; for the broad-band −5/3 gust, whose rises are about half a narrow-band one's, it is
+  close to σ, as Table 3's amplitude column is (docs/tr89.md explains the choice).
 A σ is NaN when fewer than three bands (levels) are occupied (amplitudes: when there are none).
 
 Gaussian predictions
@@ -168,9 +172,19 @@ FIGURE_DISTRIBUTIONS: tuple[str, ...] = (
     "zero_crossing_extremes",
 )
 DEADBAND_POSITIONS: tuple[str, ...] = ("centred", "above", "below")
+_DISTRIBUTION_WORDS = {
+    "time_above": "Time above level",
+    "level_crossing": "Level crossings",
+    "maxima": "Maxima",
+    "minima": "Minima",
+    "peaks": "Maxima above, minima below centre",
+    "zero_crossing_extremes": "Zero-crossing maxima",
+    "amplitude_pos": "Amplitude, rises (+)",
+    "amplitude_neg": "Amplitude, falls (−)",
+}
 _LEVEL_UNITS = ("signal", "sigma")
 _INSENSITIVITY_FRACTION = 0.003  # 6 mV of the meter's 2 V (±1 V) range
-_SIGMA_KEYS = (*DISTRIBUTIONS, "amplitude")
+_SIGMA_KEYS = (*DISTRIBUTIONS, "amplitude", "amplitude_rise")
 _COLUMNS = (
     "distribution",
     "level_lo",
@@ -492,7 +506,8 @@ class CountResult:
         Returns
         -------
         dict
-            Keys: the eight :data:`DISTRIBUTIONS` and ``"amplitude"`` (rises and falls pooled).
+            Keys: the eight :data:`DISTRIBUTIONS`, ``"amplitude"`` (rises and falls pooled, range
+            law) and ``"amplitude_rise"`` (pooled, each rise taken as an amplitude: TR-89).
             Estimators are defined in the module docstring; NaN when fewer than three bands
             (levels) are occupied, or for amplitudes when there are none.
         """
@@ -510,13 +525,15 @@ class CountResult:
 
     def _fit(self, name: str) -> tuple[float, float]:
         scale = self.level_width
-        if name in ("amplitude_pos", "amplitude_neg", "amplitude"):
+        if name in ("amplitude_pos", "amplitude_neg", "amplitude", "amplitude_rise"):
             counts = (
                 self.amplitude_pos + self.amplitude_neg
-                if name == "amplitude"
+                if name in ("amplitude", "amplitude_rise")
                 else self._values("amp_pos" if name == "amplitude_pos" else "amp_neg")
             )
             amplitude = np.arange(1, counts.size + 1) * scale
+            if name == "amplitude_rise":
+                return math.nan, fit.rayleigh_amplitude_sigma(amplitude, counts)
             return math.nan, fit.rayleigh_range_sigma(amplitude, counts)
         if name == "level_crossing":
             return fit.rice_fit(self.levels, self.level_crossings, scale)
@@ -589,13 +606,16 @@ class CountResult:
         frame["distribution"] = frame["distribution"].astype("string")
         return frame[list(_COLUMNS)]
 
-    def plot(self, distributions=FIGURE_DISTRIBUTIONS, sigma="own", unit: str = "m/s"):
-        """TR-89 Figs. 6–10: normalised distributions against w/σ with the Gaussian curve.
+    def plot(self, distributions=DISTRIBUTIONS, sigma="own", unit: str = "m/s"):
+        """TR-89 Figs. 6–10 and Appendix B: normalised distributions against w/σ with the
+        Gaussian curve (the Rayleigh range density for amplitudes).
 
         Parameters
         ----------
         distributions : sequence of str, optional
-            Which of :data:`DISTRIBUTIONS` to draw, one panel each (default: Figs. 6–10).
+            Which of :data:`DISTRIBUTIONS` to draw, one panel each (default: all seven of
+            Appendix B, the amplitude in its two signs: eight panels, 2 × 4; Figs. 6–10 alone are
+            :data:`FIGURE_DISTRIBUTIONS`).
         sigma : {"own", "record"} or float, optional
             σ of the normalisation, as in :meth:`to_pandas` [signal units].
         unit : str, optional
@@ -615,7 +635,9 @@ class CountResult:
         if not names:
             raise ValueError("distributions: expected at least one of " + ", ".join(DISTRIBUTIONS))
         frame = self.to_pandas(sigma=sigma)
-        n_cols = min(3, len(names))
+        # a grid without empty slots where the count allows it (8 → 2 × 4, 6 → 2 × 3, …)
+        n_cols = next((c for c in (4, 3, 2) if len(names) % c == 0 and len(names) > c), None)
+        n_cols = n_cols or min(4, len(names))
         n_rows = math.ceil(len(names) / n_cols)
         figure = Figure(figsize=(4.2 * n_cols, 3.4 * n_rows), layout="constrained")
         axes = np.atleast_1d(figure.subplots(n_rows, n_cols, squeeze=False)).ravel()
@@ -624,23 +646,24 @@ class CountResult:
             rows = frame[frame["distribution"] == name]
             used = float(rows["sigma_used"].iloc[0])
             if name.startswith("amplitude"):
-                ua = np.linspace(0.0, 6.0, 301)
+                ua = np.linspace(0.0, max(6.0, float(np.nanmax(rows["w_over_sigma"]))), 301)
                 ax.plot(ua, ua / 4.0 * np.exp(-(ua**2) / 8.0), color="0.4", label="Rayleigh range")
             else:
                 ax.plot(
                     u, np.exp(-0.5 * u**2) / math.sqrt(2 * math.pi), color="0.4", label="Gaussian"
                 )
             ax.plot(rows["w_over_sigma"], rows["normalized"], "o", color="C0", label="meter")
-            ax.set_title(f"{name}, σ = {used:.3g} {unit}")
-            ax.set_xlabel("w/σ [-]")
+            ax.set_title(f"{_DISTRIBUTION_WORDS.get(name, name)}, σ = {used:.3g} {unit}")
+            ax.set_xlabel("amplitude A·Δw/σ [-]" if name.startswith("amplitude") else "w/σ [-]")
             ax.set_ylabel("N·σ/(ΣN·Δw) [-]")
             ax.grid(True, alpha=0.3)
             ax.legend(fontsize="small")
         for ax in axes[len(names) :]:
             ax.set_visible(False)
         figure.suptitle(
-            f"Δw = {self.level_width:.3g} {unit}, D = {self.deadband:.3g} {unit} "
-            f"({self.deadband_position}), {self.duration_s:.4g} s"
+            f"Counting-meter distributions of a {self.duration_s:.4g} s record: level width "
+            f"Δw = {self.level_width:.3g} {unit}, dead band D = {self.deadband:.3g} {unit} "
+            f"({self.deadband_position}), σ fitted to each distribution"
         )
         return figure
 

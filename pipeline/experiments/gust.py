@@ -29,7 +29,12 @@ from pipeline.flight import (
 )
 from pipeline.instruments import measure
 from pipeline.outputs.figures import time_history_figure
-from pipeline.reconstruct import apply_highpass, reconstruct, vane_to_wing_delay_s
+from pipeline.reconstruct import (
+    analysis_acceleration,
+    processed_truth,
+    reconstruct,
+    vane_to_wing_delay_s,
+)
 from pipeline.results import RunResult, versions
 from pipeline.scenario import Scenario
 
@@ -92,22 +97,38 @@ def step_times_s(scenario: Scenario) -> np.ndarray:
     return (np.arange(-n_settle, n_record) * dt_s).astype(float)
 
 
-def airframe_elements(scenario: Scenario) -> airframe.AirframeElements:
-    """The airframe elements a scenario switches on (its ``airframe:`` section).
+def airframe_elements(
+    scenario: Scenario, stations: Stations | None = None
+) -> airframe.AirframeElements:
+    """The airframe elements a scenario switches on (its ``airframe:`` section), with the
+    bending damping derived at the scenario's flight condition (ISA density at its altitude,
+    its TAS) unless the scenario gives a number.
 
     Parameters
     ----------
     scenario : Scenario
         The scenario [-].
+    stations : Stations, optional
+        Stations of the flight model (its span); default the Queen Air's [m].
     """
+    from pipeline.turbojet.gas import GAS_CONSTANT_JPKGK, InletConditions
+
     config = scenario.airframe
-    return airframe.AirframeElements(
+    elements = airframe.AirframeElements(
         penetration=config.penetration,
         unsteady_lift=config.unsteady_lift,
         bending_mode=config.bending_mode,
         bending_frequency_hz=config.bending_frequency_hz,
-        bending_damping_ratio=config.bending_damping_ratio,
+        bending_damping_ratio=(
+            None if config.bending_damping_ratio == "auto" else config.bending_damping_ratio
+        ),
+        bending_structural_damping_ratio=config.bending_structural_damping_ratio,
     )
+    # JSBSim's standard atmosphere is the ISA below 11 km (trim density agrees to 1e-5)
+    air = InletConditions.isa(scenario.flight.altitude_m)
+    density = air.p0_pa / (GAS_CONSTANT_JPKGK * air.t2_k)
+    data = airframe.QUEEN_AIR if stations is None else airframe_data(stations)
+    return elements.at_flight_condition(density, scenario.flight.tas_mps, data)
 
 
 def airframe_data(stations: Stations) -> airframe.AirframeData:
@@ -153,7 +174,7 @@ def gust_stage(scenario: Scenario, stations: Stations) -> GustHistory:
     t_s = step_times_s(scenario)
     tas = scenario.flight.tas_mps
     dt_s = 1.0 / scenario.sim_rate_hz
-    elements = airframe_elements(scenario)
+    elements = airframe_elements(scenario, stations)
     data = airframe_data(stations)
     offsets = {"wing": stations.wing_ac_m, "vane": stations.vane_m, "tail": stations.tail_m}
     if elements.unsteady_lift:
@@ -390,12 +411,23 @@ def measurement_stage(scenario: Scenario, truth: pd.DataFrame):
     """
     spec = scenario.instruments.resolve()
     fs = scenario.sample_rate_hz
+    method = scenario.analysis.reconstruction
+    correction = scenario.analysis.reconstruction_correction
     measured = measure(truth, spec, fs, seed_sequence(scenario.seed, "instruments"))
     measured["w_gust_est_mps"] = reconstruct(
-        measured, scenario.flight.tas_mps, spec, method=scenario.analysis.reconstruction
+        measured, scenario.flight.tas_mps, spec, method=method, correction=correction
     )
-    # TR-89 high-passed the acceleration with the gust before A-D: the same filter for both
-    measured["accel_up_hp_mps2"] = apply_highpass(measured["accel_up_mps2"], spec.highpass, fs)
+    # TR-89 high-passed the acceleration with the gust before A-D: the acceleration gets exactly
+    # the gust's processing (drift filter, and for full or invert_linear the same equalisation)
+    measured["accel_up_hp_mps2"] = analysis_acceleration(
+        measured, spec, method=method, correction=correction
+    )
+    # the truth through the same processing, for figures that compare like with like
+    for column, truth_column in (
+        ("w_gust_vane_ref_mps", "w_gust_vane_true_mps"),
+        ("accel_up_ref_mps2", "accel_up_true_mps2"),
+    ):
+        measured[column] = processed_truth(truth, spec, fs, method=method, column=truth_column)
     return spec, measured
 
 
@@ -429,6 +461,7 @@ def analysis_stage(scenario: Scenario, record: pd.DataFrame, stations: Stations)
         shift=a.spectral.shift,
         confidence=a.spectral.confidence,
         band_hz=a.slope_band_hz,
+        prewhiten=False if a.spectral.prewhiten == "none" else a.spectral.prewhiten,
     )
     spectra = cross.to_spectra_table(tas, delay_s=delay_s)
     slope_fit = slope.fit(gust, dt_s, band_hz=a.slope_band_hz, method=a.slope_method, tas_mps=tas)
@@ -486,9 +519,39 @@ def _airframe_summary(gusts: GustHistory, reference) -> dict[str, Any]:
             "fuselage_displacement": mode.fuselage_displacement,
             "generalised_mass_kg": mode.generalised_mass_kg,
             "lift_participation": mode.lift_participation,
+            "damping_ratio": mode.damping_ratio,
+            "damping_source": gusts.elements.damping_source,
+            "half_power_width_hz": 2.0 * mode.damping_ratio * mode.frequency_hz,
         }
     summary["reference_peak_gain"] = float(np.max(reference.gain)) if reference.gain.size else None
     return summary
+
+
+def _spectral_disclosure(cross) -> dict[str, Any]:
+    """What the estimator did beyond the scenario's words: prewhitening, substituted windows."""
+    names = {"x": "gust", "y": "acceleration"}
+    invalid = ~cross.valid
+    return {
+        "prewhitening": {names[p.channel]: p.to_dict() for p in cross.prewhitening}
+        | {"band_hz": list(cross.band_hz), "rule": "Appendix A note 7: in-band range ≤ 10²"},
+        "invalid": {
+            "count": int(np.count_nonzero(invalid)),
+            "f_hz": [float(f) for f in cross.f_hz[invalid]],
+            "reasons": sorted({r for r in cross.invalid_reason if r}),
+        },
+        "bounds": {
+            "rel_error": "Goodman's random-error bound (TR-89's R)",
+            "rel_error_total": "random error and the lag window's resolution bias "
+            "(docs/analysis.md)",
+        },
+    }
+
+
+def _method_words(analysis) -> str:
+    words = {"eq1": "eq. (1)", "full": "full (nonlinear) reconstruction"}[analysis.reconstruction]
+    if analysis.reconstruction_correction == "invert_linear":
+        words += ", linear distortion inverted"
+    return words
 
 
 def _finite_or_none(value):
@@ -554,7 +617,15 @@ def run_scenario(scenario: Scenario) -> RunResult:
         timeseries["t_s"], measured["t_s"], atol=1e-9
     ):
         raise RuntimeError("recorder instants of truth and instruments differ")  # a bug, not input
-    for column in ("alpha_vane_rad", "q_radps", "accel_up_mps2", "w_gust_est_mps"):
+    for column in (
+        "alpha_vane_rad",
+        "q_radps",
+        "accel_up_mps2",
+        "w_gust_est_mps",
+        "accel_up_hp_mps2",
+        "w_gust_vane_ref_mps",
+        "accel_up_ref_mps2",
+    ):
         timeseries[column] = measured[column].to_numpy()
     record = measured
     analysis = _timed(times, "analysis", analysis_stage, scenario, record, stations)
@@ -577,6 +648,7 @@ def run_scenario(scenario: Scenario) -> RunResult:
                 band_hz=scenario.analysis.slope_band_hz,
                 effects=effects,
                 evaluate_from_s=0.0,
+                correction=scenario.analysis.reconstruction_correction,
             ),
         )
     summary = {
@@ -606,6 +678,7 @@ def run_scenario(scenario: Scenario) -> RunResult:
             "n_dof": analysis["cross"].metadata.get("n_dof"),
             "vane_to_wing_m": analysis["vane_to_wing_m"],
             "vane_to_wing_delay_s": analysis["vane_to_wing_delay_s"],
+            **_spectral_disclosure(analysis["cross"]),
             "warnings": list(analysis["cross"].warnings),
         },
         "counting": {
@@ -630,11 +703,18 @@ def run_scenario(scenario: Scenario) -> RunResult:
         started = time.perf_counter()
         figures = {
             "fig5_response": analysis["cross"].plot(
-                tas_mps=scenario.flight.tas_mps, delay_s=analysis["vane_to_wing_delay_s"]
+                tas_mps=scenario.flight.tas_mps,
+                delay_s=analysis["vane_to_wing_delay_s"],
+                band_hz=scenario.analysis.spectral.figure_band_hz
+                or scenario.analysis.slope_band_hz,
+                x_name="gust $w_g$",
+                y_name="CG acceleration $a$",
             ),
             "counting_distributions": analysis["counts"].plot(),
             "deadband_study": analysis["deadband"].plot(),
-            "time_history": time_history_figure(timeseries),
+            "time_history": time_history_figure(
+                timeseries, method=_method_words(scenario.analysis)
+            ),
         }
         if budget is not None:
             figures["error_budget"] = budget.plot()
