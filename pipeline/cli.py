@@ -210,13 +210,15 @@ def _has_display() -> bool:
 def cmd_view(args: argparse.Namespace) -> int:
     import subprocess
 
-    from pipeline.outputs.viewer import native_viewer_command, serve_web_viewer
+    from pipeline.outputs.viewer import native_viewer_command, recording_files, serve_web_viewer
 
-    target = Path(args.run)
-    recording = target / "recording.rrd" if target.is_dir() else target
-    if not recording.is_file():
+    recording = recording_files(args.run)  # a run's, or every case's of a study or sweep
+    if not recording:
         return _report_problems(
-            [f"{args.run}: no recording.rrd (run with outputs.recording: true)"]
+            [
+                f"{args.run}: no recording.rrd, nor run folders with one in runs/ or cases/ "
+                "(run with outputs.recording: true)"
+            ]
         )
     if not args.web:
         if not _has_display():
@@ -330,8 +332,10 @@ def build_parser() -> argparse.ArgumentParser:
         help="fly every case again (default: reuse run folders of the same resolved scenario)",
     )
     study.set_defaults(func=cmd_study)
-    view = sub.add_parser("view", help="open a run's recording.rrd in the rerun viewer")
-    view.add_argument("run", help="run folder (or an .rrd file)")
+    view = sub.add_parser(
+        "view", help="open a run's recording.rrd (or every case's of a study or sweep) in rerun"
+    )
+    view.add_argument("run", help="run, study or sweep folder (or an .rrd file)")
     view.add_argument(
         "--web",
         action="store_true",

@@ -1050,24 +1050,54 @@ def read_entity_counts(path: str | Path) -> dict[str, int]:
     return counts
 
 
-def read_panel_titles(path: str | Path) -> list[str]:
-    """Titles of the panels (views) of the layout saved in an ``.rrd`` file, in no fixed order.
+def read_panel_titles(path: str | Path, shown_only: bool = False) -> list[str]:
+    """Titles of the panels (views) of the layout saved in an ``.rrd`` file.
 
     Parameters
     ----------
     path : str or pathlib.Path
-        ``.rrd`` file written by :func:`write_recording`.
+        ``.rrd`` file written by :func:`write_recording`, or a blueprint the viewer saved.
+    shown_only : bool
+        Only the panels shown when the layout opens, in layout order: every container's
+        contents, but of a tab container only its active tab. Otherwise every panel, in no
+        fixed order.
     """
+    import uuid
+
     from rerun.chunk import RrdReader
 
     reader = RrdReader(str(path))
-    titles = []
+    views: dict[str, str] = {}
+    containers: dict[str, dict] = {}
+    root = None
     for store in reader.blueprints():
         for chunk in reader.stream(store=store):
-            if not chunk.entity_path.startswith("/view/") or chunk.entity_path.count("/") != 2:
-                continue
+            entity = chunk.entity_path
             batch = chunk.to_record_batch()
-            for name in batch.schema.names:
-                if name.endswith(":name"):
-                    titles += [v for v in batch.column(name).to_pylist() for v in (v or [])]
-    return titles
+            columns = {n.split(":", 1)[-1]: batch.column(n).to_pylist() for n in batch.schema.names}
+            last = {k: v[-1] for k, v in columns.items() if v and v[-1] is not None}
+            if entity.startswith("/view/") and entity.count("/") == 2:
+                if "display_name" in last:
+                    views[entity[1:]] = last["display_name"][0]
+            elif entity.startswith("/container/") and entity.count("/") == 2:
+                containers.setdefault(entity[1:], {}).update(last)
+            elif entity == "/viewport" and "root_container" in last:
+                root = f"container/{uuid.UUID(bytes=bytes(last['root_container'][0]))}"
+    if not shown_only:
+        return list(views.values())
+    shown: list[str] = []
+
+    def walk(item: str) -> None:
+        if item in views:
+            shown.append(views[item])
+            return
+        container = containers.get(item, {})
+        contents = container.get("contents", [])
+        if container.get("container_kind", [None])[0] == 1:  # tabs: only the active one shows
+            contents = container.get("active_tab", contents[:1])
+        for child in contents:
+            walk(child)
+
+    if root is not None:
+        walk(root)
+    return shown

@@ -1,7 +1,10 @@
-"""Opening a run's recording: rerun's native viewer, or its web viewer served on localhost.
+"""Opening recordings: rerun's native viewer, or its web viewer served on localhost.
 
-Both bind to 127.0.0.1 only (rerun's own default is every interface). :func:`serve_web_viewer`
-starts rerun's server for one ``.rrd`` on two free local ports and returns a
+Both bind to 127.0.0.1 only (rerun's own default is every interface). :func:`recording_files`
+finds what a folder holds: a run folder's ``recording.rrd``, or every case's of a study
+(``runs/<case>/``) or a sweep (``cases/<case>/``) — one recording per case, listed by the case's
+name in the viewer. :func:`serve_web_viewer` starts rerun's server for one or more ``.rrd`` on
+two free local ports and returns a
 :class:`WebViewer` with the page's URL; it stops the server on :meth:`WebViewer.stop` or at the
 end of a ``with`` block::
 
@@ -21,6 +24,7 @@ import time
 import urllib.error
 import urllib.parse
 import urllib.request
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -42,15 +46,52 @@ def rerun_command() -> list[str]:
     return [sys.executable, "-m", "rerun"]
 
 
-def native_viewer_command(recording: str | Path) -> list[str]:
-    """The command that opens ``recording`` in rerun's native viewer, listening on 127.0.0.1.
+#: Sub-folders whose run folders are a study's (``runs``) or a sweep's (``cases``) cases.
+CASE_FOLDERS = ("runs", "cases")
+
+
+def recording_files(target: str | Path) -> list[Path]:
+    """The recordings a path stands for, in case-name order (empty: none).
 
     Parameters
     ----------
-    recording : str or pathlib.Path
-        An ``.rrd`` file.
+    target : str or pathlib.Path
+        An ``.rrd`` file; a run folder (its ``recording.rrd``); or a study or sweep folder
+        (the ``recording.rrd`` of every run folder in its ``runs/`` or ``cases/``; a study's
+        ``controls/`` are studies of their own, viewed by their own folder).
     """
-    return [*rerun_command(), str(recording), "--bind", LOOPBACK]
+    from pipeline.outputs.runfolder import output_kind
+
+    target = Path(target)
+    if not target.is_dir():
+        return [target] if target.is_file() else []
+    if (target / "recording.rrd").is_file():
+        return [target / "recording.rrd"]
+    found = []
+    for sub in CASE_FOLDERS:
+        if (target / sub).is_dir():
+            for case in sorted((target / sub).iterdir()):
+                if output_kind(case) == "run" and (case / "recording.rrd").is_file():
+                    found.append(case / "recording.rrd")
+    return found
+
+
+def _recordings(recording: str | Path | Sequence[str | Path]) -> list[Path]:
+    many = [recording] if isinstance(recording, str | Path) else list(recording)
+    if not many:
+        raise ValueError("no recording given")
+    return [Path(r) for r in many]
+
+
+def native_viewer_command(recording: str | Path | Sequence[str | Path]) -> list[str]:
+    """The command that opens recordings in rerun's native viewer, listening on 127.0.0.1.
+
+    Parameters
+    ----------
+    recording : str or pathlib.Path, or a sequence of them
+        One or more ``.rrd`` files (one viewer, one entry each in its recordings list).
+    """
+    return [*rerun_command(), *map(str, _recordings(recording)), "--bind", LOOPBACK]
 
 
 def free_local_port() -> int:
@@ -142,14 +183,16 @@ def _accepts(port: int) -> bool:
 
 
 def serve_web_viewer(
-    recording: str | Path, renderer: str | None = None, timeout_s: float = 60.0
+    recording: str | Path | Sequence[str | Path],
+    renderer: str | None = None,
+    timeout_s: float = 60.0,
 ) -> WebViewer:
-    """Serve rerun's web viewer for one recording on 127.0.0.1; return when the page answers.
+    """Serve rerun's web viewer for recordings on 127.0.0.1; return when the page answers.
 
     Parameters
     ----------
-    recording : str or pathlib.Path
-        An ``.rrd`` file.
+    recording : str or pathlib.Path, or a sequence of them
+        One or more ``.rrd`` files (the page lists each by its recording name).
     renderer : str, optional
         ``"webgl"`` or ``"webgpu"`` in the URL (default: the viewer chooses).
     timeout_s : float
@@ -167,9 +210,10 @@ def serve_web_viewer(
     RuntimeError
         The server did not come up (its last output lines are in the message).
     """
-    recording = Path(recording)
-    if not recording.is_file():
-        raise FileNotFoundError(f"{recording}: no such recording")
+    recordings = _recordings(recording)
+    for path in recordings:
+        if not path.is_file():
+            raise FileNotFoundError(f"{path}: no such recording")
     web_port = free_local_port()
     grpc_port = free_local_port()
     while grpc_port == web_port:
@@ -177,7 +221,7 @@ def serve_web_viewer(
     log = tempfile.NamedTemporaryFile(prefix="gustpipe-viewer-", suffix=".log", delete=False)
     command = [
         *rerun_command(),
-        str(recording),
+        *map(str, recordings),
         "--serve-web",  # host the page and the recording; opens no browser
         "--bind",
         LOOPBACK,
