@@ -14,6 +14,7 @@ import shutil
 import subprocess
 import sys
 import time
+import urllib.parse
 import urllib.request
 import warnings
 from pathlib import Path
@@ -21,11 +22,13 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from rerun.chunk import RrdReader
 
 from pipeline.cli import main
 from pipeline.outputs.recording import GUST_COLUMNS, MEASURED_COLUMNS, read_entity_counts
 from pipeline.outputs.viewer import (
     native_viewer_command,
+    recording_files,
     rerun_command,
     serve_web_viewer,
 )
@@ -176,38 +179,207 @@ def test_native_viewer_listens_on_loopback_only(recording):
     assert all(address.is_loopback for address, _ in seen), seen
 
 
+def _served(url: str, copy: Path, expected_recordings: int, timeout_s: float = 90.0):
+    """What a page loads from the server: rerun's client saves the served stream to ``copy``."""
+    client = subprocess.Popen(
+        [*rerun_command(), url, "--save", str(copy)],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    names: dict[str, str] = {}
+    try:
+        deadline = time.monotonic() + timeout_s
+        while len(names) < expected_recordings and time.monotonic() < deadline:
+            time.sleep(1.0)
+            if copy.is_file() and copy.stat().st_size:
+                with warnings.catch_warnings():  # a stream has no footer until it ends
+                    warnings.simplefilter("ignore")
+                    try:
+                        names = _recording_names(copy)
+                    except Exception:  # a chunk still being written
+                        names = {}
+    finally:
+        client.terminate()
+        client.wait(10)
+    return names
+
+
+def _recording_names(path: Path) -> dict[str, str]:
+    """Recording id → recording name of every recording in an .rrd."""
+    reader = RrdReader(str(path))
+    names = {}
+    for store in reader.recordings():
+        for chunk in reader.stream(store=store):
+            if chunk.entity_path == "/__properties":
+                batch = chunk.to_record_batch()
+                if "RecordingInfo:name" in batch.schema.names:
+                    name = batch.column("RecordingInfo:name").to_pylist()[-1]
+                    names[store.recording_id] = name[0]
+    return names
+
+
+def _view_web(target: Path) -> subprocess.Popen:
+    return subprocess.Popen(
+        [sys.executable, "-m", "pipeline.cli", "view", str(target), "--web"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env={**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parent.parent)},
+        start_new_session=True,
+    )
+
+
+def _interrupt(process: subprocess.Popen) -> str:
+    import signal
+
+    os.killpg(process.pid, signal.SIGINT)
+    _, err = process.communicate(timeout=30)
+    return err
+
+
+def test_a_sweep_folder_stands_for_its_cases_recordings(recording, tmp_path):
+    from pipeline.outputs.runfolder import write_marker
+
+    sweep = tmp_path / "sweep"
+    for name in ("case-b", "case-a", "not-a-run"):
+        (sweep / "cases" / name).mkdir(parents=True)
+        (sweep / "cases" / name / "recording.rrd").write_bytes(recording.read_bytes())
+        if name != "not-a-run":  # only gustpipe's run folders count, by their marker
+            write_marker(sweep / "cases" / name, "run", "gust")
+    (sweep / "cases" / "case-c").mkdir()  # a run without a recording
+    write_marker(sweep / "cases" / "case-c", "run", "gust")
+    found = recording_files(sweep)
+    assert found == [sweep / "cases" / n / "recording.rrd" for n in ("case-a", "case-b")]
+    assert recording_files(sweep / "cases" / "case-b") == [found[1]]
+    assert recording_files(found[0]) == [found[0]]
+    assert recording_files(tmp_path / "nothing") == []
+    command = native_viewer_command(found)
+    assert command[-4:] == [str(found[0]), str(found[1]), "--bind", "127.0.0.1"]
+
+
+@linux_only
+def test_view_of_a_study_serves_every_case_named_by_case(tr89_study, tmp_path):
+    result, out, _ = tr89_study
+    cases = sorted(case.name for case in result.cases)
+    assert [p.parent.name for p in recording_files(out)] == cases
+    process = _view_web(out)
+    try:
+        url = process.stdout.readline().strip()
+        assert url.startswith("http://127.0.0.1:")
+        grpc_port = urllib.parse.parse_qs(urllib.parse.urlsplit(url).query)["url"][0]
+        names = _served(grpc_port, tmp_path / "served.rrd", len(cases))
+    finally:
+        err = _interrupt(process)
+    assert sorted(names.values()) == cases, err
+    assert len(set(names)) == len(cases)  # one recording each
+
+
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 CHROMEDRIVER = shutil.which("chromedriver")
 
 
-@linux_only
-@pytest.mark.skipif(not (CHROMIUM and CHROMEDRIVER), reason="needs Debian's chromium + driver")
-def test_a_headless_browser_draws_the_recording(recording, tmp_path):
-    selenium = pytest.importorskip("selenium.webdriver", reason="needs selenium")
+#: The viewer's own record of the layout it shows (``WebHandle.save_blueprint``), base64.
+_LIVE_BLUEPRINT_JS = """
+const handle = window._handle;
+if (!handle || handle.has_panicked()) return null;
+let bytes;
+try { bytes = handle.save_blueprint(); } catch (e) { return null; }  // no recording yet
+let text = '';
+for (let i = 0; i < bytes.length; i += 8192) {
+  text += String.fromCharCode.apply(null, bytes.subarray(i, i + 8192));
+}
+return btoa(text);
+"""
+_STATE_JS = """
+const canvas = document.getElementById('the_canvas_id');
+return {
+  loading: document.getElementById('loading_screen').classList.contains('visible'),
+  canvas: !!canvas && canvas.classList.contains('visible'),
+  panicked: !!window._handle && window._handle.has_panicked(),
+};
+"""
+#: Colours of the Overview's lines (pipeline.outputs.recording): truth blue, measurement
+#: orange, gain green, coherency purple; each must be drawn on the page. Measured on this
+#: machine: the Overview of the default run draws 1000 to 13000 pixels of each, its "Airplane
+#: states" tab no orange, its notes tab and the loading screen none of any.
+_LINE_COLOURS = {"truth": (31, 119, 180), "measured": (230, 110, 0), "gain": (44, 160, 44),
+                 "coherency": (148, 103, 189)}  # fmt: skip
+
+
+def _colour_pixels(shot: Path) -> dict[str, int]:
     from PIL import Image
 
+    pixels = np.asarray(Image.open(shot).convert("RGB")).reshape(-1, 3).astype(int)
+    # within 12 per channel: the centre of a 1.5-point line keeps its colour; anti-aliased
+    # edges blend with the white or grey background and fall outside
+    return {
+        name: int((np.abs(pixels - colour).max(axis=1) <= 12).sum())
+        for name, colour in _LINE_COLOURS.items()
+    }
+
+
+@linux_only
+@pytest.mark.skipif(
+    not (CHROMIUM and CHROMEDRIVER),
+    reason="needs Debian's chromium and chromium-driver (apt-get install chromium chromium-driver)",
+)
+def test_a_headless_browser_shows_the_default_runs_overview(tr89_study, tmp_path):
+    """``gustpipe view RUN --web`` of the default scenario's run, loaded in headless Chromium:
+    the viewer's own layout holds the Overview's panels, and the page draws their lines."""
+    import base64
+
+    selenium = pytest.importorskip("selenium.webdriver", reason="needs selenium")
+    from test_recording import OVERVIEW  # the panels the Overview must show
+
+    from pipeline.outputs.recording import read_panel_titles
+
+    _, out, _ = tr89_study
+    run = out / "runs" / "tr89-580m-a"  # the default scenario, scenarios/tr89/580m_a.yaml
     options = selenium.ChromeOptions()
     options.binary_location = CHROMIUM
     for argument in ("--headless=new", "--no-sandbox", "--use-angle=swiftshader",
                      "--enable-unsafe-swiftshader", "--ignore-gpu-blocklist",
-                     "--window-size=1000,700"):  # fmt: skip
+                     "--window-size=1600,1000"):  # fmt: skip
         options.add_argument(argument)
-    shot = tmp_path / "viewer.png"
-    with serve_web_viewer(recording, renderer="webgl") as viewer:
+    shot, live = tmp_path / "viewer.png", tmp_path / "live_blueprint.rrd"
+    process = _view_web(run)
+    shown: list[str] = []
+    drawn = dict.fromkeys(_LINE_COLOURS, 0)
+    enough = 300  # pixels of each colour
+    try:
+        url = process.stdout.readline().strip()
+        assert url.startswith("http://127.0.0.1:") and "renderer" not in url
         driver = selenium.Chrome(
             service=selenium.chrome.service.Service(CHROMEDRIVER), options=options
         )
         try:
-            driver.get(viewer.url)
+            # software rendering (SwiftShader) on a shared 2-core machine: generous deadlines
+            driver.set_page_load_timeout(180)
+            driver.get(url + "&renderer=webgl")
             assert driver.title == "Rerun Viewer"
-            coloured = 0.0
-            deadline = time.monotonic() + 60
-            while coloured < 0.005 and time.monotonic() < deadline:
-                time.sleep(1.0)
+            if driver.execute_script(_STATE_JS)["loading"]:  # the control: not yet drawn
                 driver.save_screenshot(str(shot))
-                pixels = np.asarray(Image.open(shot).convert("RGB")).reshape(-1, 3).astype(int)
-                # the loading page is grey on white; drawn time series are saturated colours
-                coloured = float(((pixels.max(1) - pixels.min(1)) > 80).mean())
+                assert min(_colour_pixels(shot).values()) < enough
+            deadline = time.monotonic() + 180
+            while set(OVERVIEW) - set(shown) and time.monotonic() < deadline:
+                time.sleep(1.0)
+                encoded = driver.execute_script(_LIVE_BLUEPRINT_JS)
+                if encoded:
+                    live.write_bytes(base64.b64decode(encoded))
+                    try:
+                        shown = read_panel_titles(live, shown_only=True)
+                    except Exception:  # the layout is still arriving
+                        shown = []
+            state = driver.execute_script(_STATE_JS)
+            while min(drawn.values()) < enough and time.monotonic() < deadline:
+                time.sleep(2.0)
+                driver.save_screenshot(str(shot))
+                drawn = _colour_pixels(shot)
         finally:
             driver.quit()
-    assert coloured >= 0.005, f"no traces drawn (coloured fraction {coloured:.4f}); see {shot}"
+    finally:
+        _interrupt(process)
+    missing = sorted(set(OVERVIEW) - set(shown))
+    assert not missing, f"the viewer's layout lacks {missing}; shows {shown}"
+    assert state == {"loading": False, "canvas": True, "panicked": False}, state
+    assert min(drawn.values()) >= enough, f"lines not drawn: {drawn} pixels; see {shot}"

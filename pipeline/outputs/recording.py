@@ -71,7 +71,7 @@ POSE_RATE_HZ = 25.0
 #: Most points of the static flight path and arrows of the gust along it.
 MAX_PATH_POINTS, MAX_GUST_ARROWS = 2000, 300
 #: Length of a gust arrow per m/s of gust in the 3-D view [m/(m/s)].
-GUST_ARROW_M_PER_MPS = 10.0
+GUST_ARROW_M_PER_MPS = 5.0
 
 # colours (RGB): the truth blue, the measurement orange, differences red, references purple
 TRUE, MEASURED, DIFFERENCE, REFERENCE = (31, 119, 180), (230, 110, 0), (214, 39, 40), (148, 103, 189)
@@ -318,7 +318,10 @@ def _layout(columns: Collection[str]) -> _Layout:
 # -- static 2-D plots (the spectra) -----------------------------------------------------------
 #: Plot area of a 2-D plot in scene units (the view keeps the aspect ratio).
 PLOT_WIDTH, PLOT_HEIGHT = 160.0, 112.0
-_AXIS_INK, _GRID_INK, _FAINT = (60, 60, 60), (215, 215, 215), (170, 170, 170)
+_AXIS_INK, _GRID_INK, _FAINT = (60, 60, 60), (215, 215, 215), (190, 190, 190)
+#: Ink of the error bounds, R_total (the wider) lighter than R: neutral greys, so that a bound
+#: never reads as the estimate it brackets (the estimates have the colours).
+_BOUND_INK = ((150, 150, 150), (85, 85, 85))
 
 
 def _one_two_five(lo: float, hi: float) -> list[float]:
@@ -557,6 +560,10 @@ def _spectra_plots(spectra: pd.DataFrame) -> tuple[list[_Plot], list[str]]:
                 "window's estimate was not admissible there; the row holds a substitute): drawn "
                 "as faint grey points labelled 'not valid', never as the estimate."
             )
+            if "invalid_reason" in spectra:
+                for reason, rows in spectra[~valid].groupby("invalid_reason", sort=True):
+                    at = ", ".join(f"{f:g}" for f in rows["f_hz"])
+                    notes.append(f"Not valid at f = {at} Hz: {reason or 'no reason stored'}")
     else:
         valid = np.ones(len(spectra), dtype=bool)
         notes.append(
@@ -579,7 +586,7 @@ def _spectra_plots(spectra: pd.DataFrame) -> tuple[list[_Plot], list[str]]:
         return np.where(ok, values, np.nan)
 
     def estimate(name, values, ok, color, label) -> list[_Line]:
-        lines = [_Line(name, f_hz, (mask(values, ok & valid),), color, 1.8, label)]
+        lines = [_Line(name, f_hz, (mask(values, ok & valid),), color, 2.0, label)]
         if (ok & ~valid).any():
             substitute = mask(values, ok & ~valid)
             lines.append(_Line(f"{name}_not_valid", f_hz, (substitute,), _FAINT, 1.6, "not valid", points=True))  # fmt: skip
@@ -617,10 +624,9 @@ def _spectra_plots(spectra: pd.DataFrame) -> tuple[list[_Plot], list[str]]:
     if gain is not None:
         ok = _physical(gain)
         lines = estimate("gain", gain, ok, PALETTE[2], "|Â|")
-        shades = ((120, 190, 120), (40, 130, 40))
         for name, r, words, shade in bounds():
             curves = (mask(gain * (1 + r), ok), mask(gain * (1 - r), ok))
-            lines.append(_Line(name, f_hz, curves, shades[shade], 1.0, f"±{words}"))
+            lines.append(_Line(name, f_hz, curves, _BOUND_INK[shade], 0.9, f"±{words}"))
         reference = _column(spectra, "gain_reference")
         if reference is not None:
             reference = mask(reference, _physical(reference))
@@ -635,11 +641,10 @@ def _spectra_plots(spectra: pd.DataFrame) -> tuple[list[_Plot], list[str]]:
     if phase is not None:
         ok = np.isfinite(phase)
         lines = estimate("phase", phase, ok, PALETTE[3], "φ̂")
-        shades = ((225, 150, 150), (190, 60, 60))
         for name, r, words, shade in bounds():
             half = np.arcsin(r)
             curves = (mask(phase + half, ok), mask(phase - half, ok))
-            lines.append(_Line(name, f_hz, curves, shades[shade], 1.0, f"±{words}"))
+            lines.append(_Line(name, f_hz, curves, _BOUND_INK[shade], 0.9, f"±{words}"))
         reference = _column(spectra, "phase_reference_rad")
         if reference is not None:
             lines.append(_Line("phase_reference_rad", f_hz, (reference,), REFERENCE, 1.0, "model"))
@@ -666,7 +671,7 @@ def _spectra_plots(spectra: pd.DataFrame) -> tuple[list[_Plot], list[str]]:
         )
 
     lines = [
-        _Line(name, f_hz, (r,), ((150, 150, 150), (50, 50, 50))[shade], 1.5, words)
+        _Line(name, f_hz, (r,), _BOUND_INK[shade], 1.5, words)
         for name, r, words, shade in bounds()
     ]
     if lines:
@@ -921,8 +926,8 @@ def _blueprint(layout: _Layout, plots: list[_Plot], airplane: bool):
                 # the airplane stays at the origin: a fixed camera behind its left wing sees it
                 eye_controls=rrb.EyeControls3D(
                     kind=rrb.Eye3DKind.Orbital,
-                    position=(-15.0, 13.0, 6.0),
-                    look_target=(1.0, 0.0, 0.0),
+                    position=(-24.0, 34.0, 11.0),
+                    look_target=(-6.0, 0.0, 0.0),
                     eye_up=(0.0, 0.0, 1.0),
                 ),
             )
