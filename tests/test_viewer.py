@@ -78,6 +78,32 @@ def listening_sockets(pid: int) -> list[tuple[ipaddress._BaseAddress, int]]:
     return found
 
 
+def _served(url: str, copy: Path, read, expected, timeout_s: float = 90.0):
+    """What a page loads from the server: rerun's client saves the served stream to ``copy``;
+    ``read(copy)`` until it equals ``expected`` or the time is up; returns the last reading."""
+    client = subprocess.Popen(
+        [*rerun_command(), url, "--save", str(copy)],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    seen = None
+    try:
+        deadline = time.monotonic() + timeout_s
+        while seen != expected and time.monotonic() < deadline:
+            time.sleep(0.5)
+            if copy.is_file() and copy.stat().st_size:
+                with warnings.catch_warnings():  # a stream has no footer until it ends
+                    warnings.simplefilter("ignore")
+                    try:
+                        seen = read(copy)
+                    except Exception:  # a chunk still being written
+                        seen = None
+    finally:
+        client.terminate()
+        client.wait(10)
+    return seen
+
+
 @linux_only
 def test_web_viewer_serves_page_and_recording_on_localhost_only(recording, tmp_path):
     with serve_web_viewer(recording) as viewer:
@@ -89,28 +115,8 @@ def test_web_viewer_serves_page_and_recording_on_localhost_only(recording, tmp_p
         assert {port for _, port in sockets} >= {viewer.web_port, viewer.grpc_port}
         assert all(address.is_loopback for address, _ in sockets), sockets
         # what the page loads: rerun's client saves the served stream; it must be the whole file
-        copy = tmp_path / "served.rrd"
-        client = subprocess.Popen(
-            [*rerun_command(), viewer.recording_url, "--save", str(copy)],
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.DEVNULL,
-        )
         expected = read_entity_counts(recording)
-        served: dict = {}
-        try:
-            deadline = time.monotonic() + 60
-            while served != expected and time.monotonic() < deadline:
-                time.sleep(0.5)
-                if copy.is_file() and copy.stat().st_size:
-                    with warnings.catch_warnings():  # a stream has no footer until it ends
-                        warnings.simplefilter("ignore")
-                        try:
-                            served = read_entity_counts(copy)
-                        except Exception:  # a chunk still being written
-                            served = {}
-        finally:
-            client.terminate()
-            client.wait(10)
+        served = _served(viewer.recording_url, tmp_path / "served.rrd", read_entity_counts, expected)
         assert served == expected
     assert viewer.process.poll() is not None  # stopped with the block
 
@@ -179,31 +185,6 @@ def test_native_viewer_listens_on_loopback_only(recording):
     assert all(address.is_loopback for address, _ in seen), seen
 
 
-def _served(url: str, copy: Path, expected_recordings: int, timeout_s: float = 90.0):
-    """What a page loads from the server: rerun's client saves the served stream to ``copy``."""
-    client = subprocess.Popen(
-        [*rerun_command(), url, "--save", str(copy)],
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-    )
-    names: dict[str, str] = {}
-    try:
-        deadline = time.monotonic() + timeout_s
-        while len(names) < expected_recordings and time.monotonic() < deadline:
-            time.sleep(1.0)
-            if copy.is_file() and copy.stat().st_size:
-                with warnings.catch_warnings():  # a stream has no footer until it ends
-                    warnings.simplefilter("ignore")
-                    try:
-                        names = _recording_names(copy)
-                    except Exception:  # a chunk still being written
-                        names = {}
-    finally:
-        client.terminate()
-        client.wait(10)
-    return names
-
-
 def _recording_names(path: Path) -> dict[str, str]:
     """Recording id → recording name of every recording in an .rrd."""
     reader = RrdReader(str(path))
@@ -216,6 +197,11 @@ def _recording_names(path: Path) -> dict[str, str]:
                     name = batch.column("RecordingInfo:name").to_pylist()[-1]
                     names[store.recording_id] = name[0]
     return names
+
+
+def _ids(out: Path) -> list[str]:
+    """The recording ids of a study's cases, in case-name order."""
+    return [RrdReader(str(p)).recordings()[0].recording_id for p in recording_files(out)]
 
 
 def _view_web(target: Path) -> subprocess.Popen:
@@ -266,12 +252,12 @@ def test_view_of_a_study_serves_every_case_named_by_case(tr89_study, tmp_path):
     try:
         url = process.stdout.readline().strip()
         assert url.startswith("http://127.0.0.1:")
-        grpc_port = urllib.parse.parse_qs(urllib.parse.urlsplit(url).query)["url"][0]
-        names = _served(grpc_port, tmp_path / "served.rrd", len(cases))
+        recording_url = urllib.parse.parse_qs(urllib.parse.urlsplit(url).query)["url"][0]
+        expected = dict(zip(_ids(out), cases, strict=True))
+        names = _served(recording_url, tmp_path / "served.rrd", _recording_names, expected)
     finally:
         err = _interrupt(process)
-    assert sorted(names.values()) == cases, err
-    assert len(set(names)) == len(cases)  # one recording each
+    assert names == expected, err
 
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
