@@ -220,6 +220,13 @@ def cmd_view(args: argparse.Namespace) -> int:
                 "(run with outputs.recording: true)"
             ]
         )
+    if len(recording) > 1:
+        print(
+            f"gustpipe: {len(recording)} recordings, one per case; the viewer's left panel "
+            "(its toggle at the top right) lists them by case name",
+            file=sys.stderr,
+            flush=True,
+        )
     if not args.web:
         if not _has_display():
             print(
