@@ -442,6 +442,8 @@ def write_run_folder(
                 result.timeseries,
                 result.tables.get("spectra"),
                 recording_id=result.summary.get("scenario_hash", result.scenario.name),
+                recording_name=result.scenario.name,
+                instruments=result.scenario.instruments.resolve(),
             )
             _since(started, times, "recording")
         if result.figures:
