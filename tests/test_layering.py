@@ -21,7 +21,7 @@ FLOORS = (
     ("sweep",),
     ("experiments",),
     ("scenario", "instruments", "reconstruct", "analysis", "outputs", "results", "published"),
-    ("atmosphere", "airframe", "flight", "turbojet", "data", "documents", "interrupts"),
+    ("atmosphere", "airframe", "flight", "turbojet", "data", "documents", "interrupts", "lazy"),
 )
 FLOOR_OF = {room: level for level, rooms in enumerate(FLOORS) for room in rooms}
 

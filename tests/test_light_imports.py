@@ -12,7 +12,9 @@ import sys
 
 import pytest
 
-from pipeline.data import default_scenario
+from pipeline.data import default_scenario, scenarios_root
+
+SHIPPED_SWEEP = scenarios_root() / "sweeps" / "coverage.yaml"
 
 # libraries that cost 0.2–1.7 s each to import and that these commands do not use
 HEAVY = ("scipy", "pandas", "matplotlib", "rerun", "jsbsim", "pyarrow", "dask")
@@ -40,8 +42,14 @@ def _loaded_after(*argv: str) -> tuple[int, set[str]]:
 
 @pytest.mark.parametrize(
     "argv",
-    [("--help",), ("--version",), ("schema",), ("validate", str(default_scenario()))],
-    ids=["help", "version", "schema", "validate"],
+    [
+        ("--help",),
+        ("--version",),
+        ("schema",),
+        ("validate", str(default_scenario())),
+        ("validate", str(SHIPPED_SWEEP)),
+    ],
+    ids=["help", "version", "schema", "validate", "validate-sweep"],
 )
 def test_command_imports_nothing_heavy(argv):
     code, loaded = _loaded_after(*argv)

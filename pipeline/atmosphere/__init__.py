@@ -27,30 +27,32 @@ A flight at true airspeed V for T seconds, recorder step Δt::
 ``mil_scale_length_m(h, "w", "von_karman")`` (8785C convention, like ``synthesize``'s default).
 """
 
-from pipeline.atmosphere.altitude import exceedance_sigma_mps, mil_scale_length_m, mil_sigma_mps
-from pipeline.atmosphere.discrete import one_minus_cosine
-from pipeline.atmosphere.patchy import PatchModulation
-from pipeline.atmosphere.spectra import (
-    correlation,
-    integral_scale_m,
-    lateral_coherency,
-    lateral_cross_psd,
-    psd,
-    psd_hz,
-)
-from pipeline.atmosphere.stations import (
-    StationGusts,
-    TrackLayout,
-    default_dx_m,
-    station_gusts,
-    track_layout,
-)
-from pipeline.atmosphere.synthesis import (
-    FrozenTurbulence,
-    default_margin_m,
-    interpolation_gain,
-    synthesize,
-)
+from pipeline.lazy import public_face
+
+# the public name → its module, imported on first use: resolving a scenario needs the altitude
+# laws (numpy only), not the synthesis and its scipy
+_HOMES = {
+    "FrozenTurbulence": "pipeline.atmosphere.synthesis",
+    "PatchModulation": "pipeline.atmosphere.patchy",
+    "StationGusts": "pipeline.atmosphere.stations",
+    "TrackLayout": "pipeline.atmosphere.stations",
+    "correlation": "pipeline.atmosphere.spectra",
+    "default_dx_m": "pipeline.atmosphere.stations",
+    "default_margin_m": "pipeline.atmosphere.synthesis",
+    "exceedance_sigma_mps": "pipeline.atmosphere.altitude",
+    "integral_scale_m": "pipeline.atmosphere.spectra",
+    "interpolation_gain": "pipeline.atmosphere.synthesis",
+    "lateral_coherency": "pipeline.atmosphere.spectra",
+    "lateral_cross_psd": "pipeline.atmosphere.spectra",
+    "mil_scale_length_m": "pipeline.atmosphere.altitude",
+    "mil_sigma_mps": "pipeline.atmosphere.altitude",
+    "one_minus_cosine": "pipeline.atmosphere.discrete",
+    "psd": "pipeline.atmosphere.spectra",
+    "psd_hz": "pipeline.atmosphere.spectra",
+    "station_gusts": "pipeline.atmosphere.stations",
+    "synthesize": "pipeline.atmosphere.synthesis",
+    "track_layout": "pipeline.atmosphere.stations",
+}
 
 __all__ = [
     "FrozenTurbulence",
@@ -74,3 +76,5 @@ __all__ = [
     "synthesize",
     "track_layout",
 ]
+
+__getattr__, __dir__ = public_face(__name__, _HOMES)

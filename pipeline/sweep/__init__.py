@@ -24,34 +24,36 @@ Modules: :mod:`~pipeline.sweep.spec` (the sweep file and its expansion into case
 This package's namespace is the public face: import from ``pipeline.sweep``.
 """
 
-from pipeline.sweep.command import (
-    SweepResult,
-    build_index,
-    run_sweep,
-    run_sweep_command,
-    write_report,
-)
-from pipeline.sweep.execute import CaseOutcome, SerialExecutor, execute_case
-from pipeline.sweep.index import (
-    coverage_table,
-    flatten_summary,
-    frf_column,
-    pick_frf,
-    plot_against_axis,
-    unit_label,
-    unit_of,
-)
-from pipeline.sweep.spec import (
-    Case,
-    SweepError,
-    SweepFile,
-    SweepPlan,
-    check_scenario_path,
-    expand_axes,
-    load_sweep,
-    plan_sweep,
-    run_form,
-)
+from pipeline.lazy import public_face
+
+# the public name → its module; imported on first use, so that reading a sweep file (validate)
+# does not pay for the executors, the index tables and the plots
+_HOMES = {
+    "Case": "pipeline.sweep.spec",
+    "CaseOutcome": "pipeline.sweep.execute",
+    "SerialExecutor": "pipeline.sweep.execute",
+    "SweepError": "pipeline.sweep.spec",
+    "SweepFile": "pipeline.sweep.spec",
+    "SweepPlan": "pipeline.sweep.spec",
+    "SweepResult": "pipeline.sweep.command",
+    "build_index": "pipeline.sweep.command",
+    "check_scenario_path": "pipeline.sweep.spec",
+    "coverage_table": "pipeline.sweep.index",
+    "execute_case": "pipeline.sweep.execute",
+    "expand_axes": "pipeline.sweep.spec",
+    "flatten_summary": "pipeline.sweep.index",
+    "frf_column": "pipeline.sweep.index",
+    "load_sweep": "pipeline.sweep.spec",
+    "pick_frf": "pipeline.sweep.index",
+    "plan_sweep": "pipeline.sweep.spec",
+    "plot_against_axis": "pipeline.sweep.index",
+    "run_form": "pipeline.sweep.spec",
+    "run_sweep": "pipeline.sweep.command",
+    "run_sweep_command": "pipeline.sweep.command",
+    "unit_label": "pipeline.sweep.index",
+    "unit_of": "pipeline.sweep.index",
+    "write_report": "pipeline.sweep.command",
+}
 
 __all__ = [
     "Case",
@@ -79,3 +81,6 @@ __all__ = [
     "unit_of",
     "write_report",
 ]
+
+
+__getattr__, __dir__ = public_face(__name__, _HOMES)

@@ -17,14 +17,16 @@ import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 import numpy as np
-import pandas as pd
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from pipeline.documents import DocumentError, path_part, read_yaml, strict_validate
 from pipeline.scenario import Scenario, ScenarioError, describe_error, parse_scenario
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 #: Characters of the scenario hash appended to the base name to name a case (48 bits: a
 #: collision among 10⁵ cases has probability ≈ 2·10⁻⁵, and is reported if it happens).
@@ -131,6 +133,8 @@ class SweepPlan:
 
     def to_pandas(self) -> pd.DataFrame:
         """One row per case: ``case_index``, ``case``, ``scenario_hash`` and the parameters."""
+        import pandas as pd  # not needed to read and check a sweep file
+
         rows = [
             {
                 "case_index": case.index,
