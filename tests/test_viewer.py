@@ -8,6 +8,7 @@ chromium and chromedriver are installed — a headless browser must draw the rec
 
 from __future__ import annotations
 
+import importlib.metadata
 import ipaddress
 import os
 import shutil
@@ -33,6 +34,7 @@ from pipeline.outputs.viewer import (
     serve_web_viewer,
 )
 
+_RERUN_VERSION = tuple(int(part) for part in importlib.metadata.version("rerun-sdk").split(".")[:2])
 linux_only = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc/net")
 
 
@@ -308,6 +310,11 @@ def _colour_pixels(shot: Path) -> dict[str, int]:
 @pytest.mark.skipif(
     not (CHROMIUM and CHROMEDRIVER),
     reason="needs Debian's chromium and chromium-driver (apt-get install chromium chromium-driver)",
+)
+@pytest.mark.skipif(
+    _RERUN_VERSION < (0, 46),
+    reason="reads the layout through the web viewer's window._handle.save_blueprint(), which "
+    "rerun-sdk 0.38 does not have (the recording itself is tested by test_recording.py there)",
 )
 def test_a_headless_browser_shows_the_default_runs_overview(tr89_study, tmp_path):
     """``gustpipe view RUN --web`` of the default scenario's run, loaded in headless Chromium:
