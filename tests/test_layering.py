@@ -22,7 +22,7 @@ FLOORS = (
     ("experiments",),
     ("scenario", "instruments", "reconstruct", "analysis", "outputs", "results", "published",
      "flight_record"),
-    ("atmosphere", "airframe", "flight", "turbojet", "data", "documents", "interrupts"),
+    ("atmosphere", "airframe", "flight", "turbojet", "data", "documents", "interrupts", "lazy"),
 )
 FLOOR_OF = {room: level for level, rooms in enumerate(FLOORS) for room in rooms}
 

@@ -444,7 +444,13 @@ def write_run_folder(
                 result.timeseries,
                 result.tables.get("spectra"),
                 recording_id=result.summary.get("scenario_hash", result.scenario.name),
-                recorded=result.scenario.experiment == "recorded",
+                recording_name=result.scenario.name,
+                # a recorded run has no instrument model to draw an ideal vane from (no truth)
+                instruments=(
+                    result.scenario.instruments.resolve()
+                    if result.scenario.experiment == "gust"
+                    else None
+                ),
             )
             _since(started, times, "recording")
         if result.figures:
