@@ -35,6 +35,9 @@ class RunResult:
     tables: dict[str, pd.DataFrame] = field(default_factory=dict)
     figures: dict[str, Any] = field(default_factory=dict)
     started_s: float = math.nan
+    #: The recorder's tape from its start, settling included: only the measured channels
+    #: (``tape.parquet``, what ``gustpipe export`` writes out); None: not written.
+    tape: pd.DataFrame | None = None
 
 
 def process_started_s() -> float | None:

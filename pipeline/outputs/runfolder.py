@@ -433,6 +433,8 @@ def write_run_folder(
     with atomic_folder(out_dir, "run", result.scenario.experiment) as staging:
         started = time.perf_counter()
         write_parquet(result.timeseries, staging / "timeseries.parquet")
+        if result.tape is not None:
+            write_parquet(result.tape, staging / "tape.parquet")
         _write_tables(staging, result.scenario.to_yaml(), result.tables)
         _since(started, times, "write_tables")
         if result.scenario.outputs.recording:
@@ -443,7 +445,12 @@ def write_run_folder(
                 result.tables.get("spectra"),
                 recording_id=result.summary.get("scenario_hash", result.scenario.name),
                 recording_name=result.scenario.name,
-                instruments=result.scenario.instruments.resolve(),
+                # a recorded run has no instrument model to draw an ideal vane from (no truth)
+                instruments=(
+                    result.scenario.instruments.resolve()
+                    if result.scenario.experiment == "gust"
+                    else None
+                ),
             )
             _since(started, times, "recording")
         if result.figures:
