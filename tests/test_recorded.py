@@ -29,7 +29,7 @@ from pipeline.flight_record import (
     RecordError,
     read_record,
 )
-from pipeline.outputs.recording import read_entity_counts
+from pipeline.outputs.recording import read_entity_counts, read_panel_titles
 from pipeline.outputs.runfolder import write_run_folder
 from pipeline.scenario import parse_scenario
 
@@ -440,7 +440,11 @@ def test_the_shipped_example_runs_with_figures_and_recording(tmp_path, monkeypat
     assert counts["/gust/reconstructed_mps"] == 5500
     measured = ("alpha_vane_rad", "q_radps", "accel_up_mps2", "accel_up_hp_mps2")
     assert {f"/measured/{c}" for c in measured} <= set(counts)
-    assert counts["/truth/tas_mps"] == 5500  # the layout files airspeed under truth (its names)
+    # the record's airspeed is a measurement, and nothing is filed as a truth
+    assert counts["/measured/tas_mps"] == 5500
+    assert not [entity for entity in counts if entity.startswith("/truth/")], counts
+    titles = read_panel_titles(run / "recording.rrd", shown_only=True)
+    assert "True airspeed [m/s]" in titles
     index = []  # the reconstructed gust is on the file's own clock: 0 … 54.99 s
     for chunk in RrdReader(str(run / "recording.rrd")).stream():
         if chunk.entity_path == "/gust/reconstructed_mps" and not chunk.is_static:

@@ -188,6 +188,7 @@ STYLES = {
     "accel_up_rigid_true_mps2": ("a, rigid-body part", PALETTE[4], 1.0),
     "altitude_m": ("h, true", TRUE, 2.0),
     "tas_mps": ("true airspeed", TRUE, 2.0),
+    "measured/tas_mps": ("true airspeed, recorded", MEASURED, 1.5),
     "theta_true_rad": ("θ (pitch)", PALETTE[0], 1.5),
     "phi_rad": ("φ (roll)", PALETTE[2], 1.5),
     "u_body_mps": ("u (forward)", TRUE, 1.5),
@@ -224,11 +225,18 @@ class _Layout:
     notes: list[str]
 
 
-def _layout(columns: Collection[str]) -> _Layout:
+def _layout(columns: Collection[str], recorded: bool = False) -> _Layout:
     """Panels for the columns present (``columns`` includes the derived entities' paths)."""
     have = set(columns)
     notes = []
-    if "w_gust_vane_ref_mps" in have:
+    if recorded:
+        notes.append(
+            "Recorded data: every channel is a measurement read from the data file, drawn against "
+            "the record's own time axis; there is no truth to draw beside it. The gust is the "
+            "reconstruction from the vane, the gyro and the accelerometer (eq. 1)."
+        )
+        gust_truth = "w_gust_vane_ref_mps"  # absent: the panel shows the reconstruction alone
+    elif "w_gust_vane_ref_mps" in have:
         gust_truth = "w_gust_vane_ref_mps"
         notes.append(
             "Gust: the reconstruction against the true vane gust band-limited and passed through "
@@ -242,7 +250,9 @@ def _layout(columns: Collection[str]) -> _Layout:
             "reconstruction is drawn against the RAW true vane gust — not processed alike: the "
             "drift filter's low-frequency loss shows as a difference."
         )
-    if "truth/alpha_vane_ideal_rad" in have:
+    if recorded:
+        vane_truth = "truth/alpha_vane_ideal_rad"  # absent: the recorded vane alone
+    elif "truth/alpha_vane_ideal_rad" in have:
         vane_truth = "truth/alpha_vane_ideal_rad"
         notes.append(
             "Vane angle: the recorded vane against what an ideal vane reads, (1 + ε) times the "
@@ -255,12 +265,15 @@ def _layout(columns: Collection[str]) -> _Layout:
             "Vane angle: no instrument spec was given to the recording, so the vane is drawn "
             "against the true angle of attack at the CG, not the flow angle at the boom tip."
         )
-    notes.append(
-        "Pitch rate and recorded acceleration: the instrument channels as recorded (with the "
-        "gyro's bias and scale factor; the accelerometer's vibration, gravity tilt and bias) "
-        "against the truth."
-    )
-    if "accel_up_hp_mps2" in have and "accel_up_ref_mps2" not in have:
+    if not recorded:
+        notes.append(
+            "Pitch rate and recorded acceleration: the instrument channels as recorded (with the "
+            "gyro's bias and scale factor; the accelerometer's vibration, gravity tilt and bias) "
+            "against the truth."
+        )
+    if recorded:
+        pass  # nothing processed alike to compare with
+    elif "accel_up_hp_mps2" in have and "accel_up_ref_mps2" not in have:
         notes.append(
             "Analysed acceleration: this run folder has no `accel_up_ref_mps2` (an older run): "
             "no truth processed alike to draw beside it."
@@ -280,7 +293,7 @@ def _layout(columns: Collection[str]) -> _Layout:
     ]  # fmt: skip
     right = [
         _panel(have, "Altitude h [m]", "altitude_m"),
-        _panel(have, "True airspeed [m/s]", "tas_mps"),
+        _panel(have, "True airspeed [m/s]", "tas_mps", "measured/tas_mps"),
     ]
     states = [
         _panel(have, "Attitude θ, φ [rad]", "theta_true_rad", "phi_rad"),
@@ -973,6 +986,7 @@ def write_recording(
     application_id: str = "gustpipe",
     recording_name: str | None = None,
     instruments=None,
+    recorded: bool = False,
 ) -> None:
     """Write the rerun recording of one run, with its saved layout.
 
@@ -993,6 +1007,9 @@ def write_recording(
     instruments : pipeline.instruments.InstrumentSpec, optional
         The run's instruments; with it the vane angle is drawn beside the flow angle an ideal
         vane reads at the boom tip (``vane_arm_m``, ``vane_upwash_factor``).
+    recorded : bool
+        The timeseries holds a user's recorded data (``experiment: recorded``): every channel is
+        a measurement (the airspeed too), and the notes say there is no truth.
     """
     import rerun as rr
 
@@ -1000,7 +1017,10 @@ def write_recording(
     if recording_name:
         rec.send_recording_name(recording_name)
     derived = _derived(timeseries, instruments)
-    layout = _layout([*timeseries.columns, *derived])
+    if recorded and "tas_mps" in timeseries:  # the record's airspeed channel, not a truth
+        derived["measured/tas_mps"] = timeseries["tas_mps"].to_numpy()
+        timeseries = timeseries.drop(columns="tas_mps")
+    layout = _layout([*timeseries.columns, *derived], recorded=recorded)
     notes = list(layout.notes)
     # the 3-D scene first: the view's camera settles on the airplane from the first data it has
     airplane = {"theta_true_rad", "phi_rad", "altitude_m", "tas_mps"} <= set(timeseries.columns)

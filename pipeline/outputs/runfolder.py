@@ -451,6 +451,7 @@ def write_run_folder(
                     if result.scenario.experiment == "gust"
                     else None
                 ),
+                recorded=result.scenario.experiment == "recorded",
             )
             _since(started, times, "recording")
         if result.figures:
