@@ -695,8 +695,11 @@ def analysis_tables(analysis: dict[str, Any]) -> dict[str, pd.DataFrame]:
     return {"spectra": analysis["spectra"], "counts": counts_table(analysis["counts"])}
 
 
-def analysis_figures(a: AnalysisConfig, analysis: dict[str, Any], tas_mps: float) -> dict:
-    """Fig. 5 (response, coherency, phase with bounds), counting distributions, dead-band study.
+def analysis_figures(
+    a: AnalysisConfig, analysis: dict[str, Any], tas_mps: float, timeseries: pd.DataFrame
+) -> dict:
+    """Fig. 5 (response, coherency, phase with bounds), counting distributions, dead-band study,
+    and the time history of the reconstruction (against the truth where the record has one).
 
     Parameters
     ----------
@@ -706,7 +709,11 @@ def analysis_figures(a: AnalysisConfig, analysis: dict[str, Any], tas_mps: float
         Output of :func:`record_analysis` [-].
     tas_mps : float
         True airspeed [m/s].
+    timeseries : pandas.DataFrame
+        The run's ``timeseries.parquet`` content [SI units of its columns].
     """
+    from pipeline.outputs.figures import time_history_figure  # matplotlib: only to draw
+
     return {
         "fig5_response": analysis["cross"].plot(
             tas_mps=tas_mps,
@@ -717,6 +724,7 @@ def analysis_figures(a: AnalysisConfig, analysis: dict[str, Any], tas_mps: float
         ),
         "counting_distributions": analysis["counts"].plot(),
         "deadband_study": analysis["deadband"].plot(),
+        "time_history": time_history_figure(timeseries, method=_method_words(a)),
     }
 
 
@@ -836,14 +844,7 @@ def run_scenario(scenario: Scenario) -> RunResult:
     figures = {}
     if scenario.outputs.figures:
         started = time.perf_counter()
-        from pipeline.outputs.figures import time_history_figure  # matplotlib: only to draw
-
-        figures = {
-            **analysis_figures(scenario.analysis, analysis, scenario.flight.tas_mps),
-            "time_history": time_history_figure(
-                timeseries, method=_method_words(scenario.analysis)
-            ),
-        }
+        figures = analysis_figures(scenario.analysis, analysis, scenario.flight.tas_mps, timeseries)
         if budget is not None:
             figures["error_budget"] = budget.plot()
         times["figures"] = round(time.perf_counter() - started, 4)

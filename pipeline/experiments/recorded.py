@@ -26,7 +26,6 @@ from pydantic import Field, model_validator
 
 from pipeline.documents import DocumentError, read_yaml
 from pipeline.experiments.gust import (
-    _method_words,
     _timed,
     analysis_figures,
     analysis_summary,
@@ -312,14 +311,7 @@ def run_recorded(scenario: RecordedScenario) -> RunResult:
     figures = {}
     if scenario.outputs.figures:
         started = time.perf_counter()
-        from pipeline.outputs.figures import time_history_figure  # matplotlib: only to draw
-
-        figures = {
-            **analysis_figures(scenario.analysis, analysis, record.tas_mps),
-            "time_history": time_history_figure(
-                timeseries, method=_method_words(scenario.analysis)
-            ),
-        }
+        figures = analysis_figures(scenario.analysis, analysis, record.tas_mps, timeseries)
         times["figures"] = round(time.perf_counter() - started, 4)
     return RunResult(
         scenario=scenario,
