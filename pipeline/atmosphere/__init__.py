@@ -54,27 +54,6 @@ _HOMES = {
     "track_layout": "pipeline.atmosphere.stations",
 }
 
-__all__ = [
-    "FrozenTurbulence",
-    "PatchModulation",
-    "StationGusts",
-    "TrackLayout",
-    "correlation",
-    "default_dx_m",
-    "default_margin_m",
-    "exceedance_sigma_mps",
-    "integral_scale_m",
-    "interpolation_gain",
-    "lateral_coherency",
-    "lateral_cross_psd",
-    "mil_scale_length_m",
-    "mil_sigma_mps",
-    "one_minus_cosine",
-    "psd",
-    "psd_hz",
-    "station_gusts",
-    "synthesize",
-    "track_layout",
-]
+__all__ = sorted(_HOMES)
 
 __getattr__, __dir__ = public_face(__name__, _HOMES)

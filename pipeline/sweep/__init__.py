@@ -55,32 +55,7 @@ _HOMES = {
     "write_report": "pipeline.sweep.command",
 }
 
-__all__ = [
-    "Case",
-    "CaseOutcome",
-    "SerialExecutor",
-    "SweepError",
-    "SweepFile",
-    "SweepPlan",
-    "SweepResult",
-    "build_index",
-    "check_scenario_path",
-    "coverage_table",
-    "execute_case",
-    "expand_axes",
-    "flatten_summary",
-    "frf_column",
-    "load_sweep",
-    "pick_frf",
-    "plan_sweep",
-    "plot_against_axis",
-    "run_form",
-    "run_sweep",
-    "run_sweep_command",
-    "unit_label",
-    "unit_of",
-    "write_report",
-]
+__all__ = sorted(_HOMES)
 
 
 __getattr__, __dir__ = public_face(__name__, _HOMES)
