@@ -229,14 +229,7 @@ def _layout(columns: Collection[str], recorded: bool = False) -> _Layout:
     """Panels for the columns present (``columns`` includes the derived entities' paths)."""
     have = set(columns)
     notes = []
-    if recorded:
-        notes.append(
-            "Recorded data: every channel is a measurement read from the data file, drawn against "
-            "the record's own time axis; there is no truth to draw beside it. The gust is the "
-            "reconstruction from the vane, the gyro and the accelerometer (eq. 1)."
-        )
-        gust_truth = "w_gust_vane_ref_mps"  # absent: the panel shows the reconstruction alone
-    elif "w_gust_vane_ref_mps" in have:
+    if "w_gust_vane_ref_mps" in have:
         gust_truth = "w_gust_vane_ref_mps"
         notes.append(
             "Gust: the reconstruction against the true vane gust band-limited and passed through "
@@ -250,9 +243,7 @@ def _layout(columns: Collection[str], recorded: bool = False) -> _Layout:
             "reconstruction is drawn against the RAW true vane gust — not processed alike: the "
             "drift filter's low-frequency loss shows as a difference."
         )
-    if recorded:
-        vane_truth = "truth/alpha_vane_ideal_rad"  # absent: the recorded vane alone
-    elif "truth/alpha_vane_ideal_rad" in have:
+    if "truth/alpha_vane_ideal_rad" in have:
         vane_truth = "truth/alpha_vane_ideal_rad"
         notes.append(
             "Vane angle: the recorded vane against what an ideal vane reads, (1 + ε) times the "
@@ -265,15 +256,12 @@ def _layout(columns: Collection[str], recorded: bool = False) -> _Layout:
             "Vane angle: no instrument spec was given to the recording, so the vane is drawn "
             "against the true angle of attack at the CG, not the flow angle at the boom tip."
         )
-    if not recorded:
-        notes.append(
-            "Pitch rate and recorded acceleration: the instrument channels as recorded (with the "
-            "gyro's bias and scale factor; the accelerometer's vibration, gravity tilt and bias) "
-            "against the truth."
-        )
-    if recorded:
-        pass  # nothing processed alike to compare with
-    elif "accel_up_hp_mps2" in have and "accel_up_ref_mps2" not in have:
+    notes.append(
+        "Pitch rate and recorded acceleration: the instrument channels as recorded (with the "
+        "gyro's bias and scale factor; the accelerometer's vibration, gravity tilt and bias) "
+        "against the truth."
+    )
+    if "accel_up_hp_mps2" in have and "accel_up_ref_mps2" not in have:
         notes.append(
             "Analysed acceleration: this run folder has no `accel_up_ref_mps2` (an older run): "
             "no truth processed alike to draw beside it."
@@ -283,6 +271,12 @@ def _layout(columns: Collection[str], recorded: bool = False) -> _Layout:
             "Analysed acceleration: the accelerometer as the spectral analysis sees it against "
             "the true CG acceleration processed the same way (`accel_up_ref_mps2`)."
         )
+    if recorded:  # no truth column exists, so the panels hold the measurements alone
+        notes = [
+            "Recorded data: every channel is a measurement read from the data file, drawn "
+            "against the record's own time axis; there is no truth to draw beside it. The gust "
+            "is the reconstruction from the vane, the gyro and the accelerometer (eq. 1)."
+        ]
     left = [
         _panel(have, "Gust at the vane w_g [m/s]", gust_truth, "w_gust_est_mps",
                "gust/reconstruction_error_mps"),
