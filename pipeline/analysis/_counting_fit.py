@@ -78,12 +78,13 @@ def grouped_normal_fit(
     weights = weights / weights.sum()
     trunc_lo, trunc_hi = truncation
 
+    # the recorded range rides as one more interval, so that each evaluation is one call
+    edges_lo = np.append(band_lo, trunc_lo)
+    edges_hi = np.append(band_hi, trunc_hi)
+
     def negative_log_likelihood(mean: float, sigma: float) -> float:
-        log_p = _log_interval_probability((band_lo - mean) / sigma, (band_hi - mean) / sigma)
-        log_range = _log_interval_probability(
-            np.array([(trunc_lo - mean) / sigma]), np.array([(trunc_hi - mean) / sigma])
-        )[0]
-        value = -(weights * log_p).sum() + log_range
+        log_p = _log_interval_probability((edges_lo - mean) / sigma, (edges_hi - mean) / sigma)
+        value = -(weights * log_p[:-1]).sum() + log_p[-1]
         return float(value) if np.isfinite(value) else math.inf
 
     return _minimise(negative_log_likelihood, mean0, sigma0)
@@ -102,7 +103,10 @@ def rice_fit(levels: np.ndarray, counts: np.ndarray, scale: float) -> tuple[floa
     def negative_log_likelihood(mean: float, sigma: float) -> float:
         # N0 profiled out: N0 = ΣN / Σ g, g = exp(−(x − μ)²/2σ²).
         log_g = -0.5 * ((levels - mean) / sigma) ** 2
-        value = scipy.special.logsumexp(log_g) - (weights * log_g).sum()
+        # log Σ g by hand (largest term out): scipy.special.logsumexp's array-API dispatch costs
+        # ten times this and the fit evaluates it ~170 times (tests/test_counting_fit.py)
+        largest = float(log_g.max())
+        value = largest + math.log(float(np.exp(log_g - largest).sum())) - (weights * log_g).sum()
         return float(value) if np.isfinite(value) else math.inf
 
     return _minimise(negative_log_likelihood, mean0, sigma0)

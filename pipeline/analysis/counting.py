@@ -124,6 +124,7 @@ Gaussian predictions
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -384,9 +385,18 @@ def _band_rows(levels: np.ndarray, level_width: float) -> dict[str, dict[str, np
     return rows
 
 
-def _sigma_argument(sigma) -> str | float:
+def _sigma_argument(sigma) -> str | float | dict[str, float]:
     if isinstance(sigma, str):
         return _choice(sigma, "sigma", ("own", "record"))
+    if isinstance(sigma, Mapping):
+        # what sigma() returned: the own σ, computed once by a caller that needs them elsewhere
+        missing = [key for key in _SIGMA_KEYS if key not in sigma]
+        if missing or len(sigma) != len(_SIGMA_KEYS):
+            raise ValueError(
+                "sigma: a mapping must hold exactly the keys of CountResult.sigma() "
+                f"({', '.join(_SIGMA_KEYS)})"
+            )
+        return {key: float(sigma[key]) for key in _SIGMA_KEYS}
     return _positive(sigma, "sigma")
 
 
@@ -560,10 +570,11 @@ class CountResult:
 
         Parameters
         ----------
-        sigma : {"own", "record"} or float, optional
+        sigma : {"own", "record"} or float or mapping, optional
             σ of the normalisation N·σ/(ΣN·Δw) and of w/σ: each distribution's own σ from
-            :meth:`sigma` (default, as TR-89 Figs. 6–10), the record's standard deviation, or a
-            given value [signal units].
+            :meth:`sigma` (default, as TR-89 Figs. 6–10), the record's standard deviation, a
+            given value, or the mapping :meth:`sigma` returned (the own σ without fitting them
+            again) [signal units].
 
         Returns
         -------
@@ -577,11 +588,11 @@ class CountResult:
             ``sigma_used`` [signal units].
         """
         choice = _sigma_argument(sigma)
-        own = self.sigma() if choice == "own" else None
+        own = choice if isinstance(choice, dict) else self.sigma() if choice == "own" else None
         frames = []
         for name in DISTRIBUTIONS:
             table = self._table(name)
-            if choice == "own":
+            if own is not None:
                 used = own["amplitude" if name.startswith("amplitude") else name]
             elif choice == "record":
                 used = self.sigma_record
@@ -624,7 +635,7 @@ class CountResult:
             Which of :data:`DISTRIBUTIONS` to draw, one panel each (default: all seven of
             Appendix B, the amplitude in its two signs: eight panels, 2 × 4; Figs. 6–10 alone are
             :data:`FIGURE_DISTRIBUTIONS`).
-        sigma : {"own", "record"} or float, optional
+        sigma : {"own", "record"} or float or mapping, optional
             σ of the normalisation, as in :meth:`to_pandas` [signal units].
         unit : str, optional
             Unit of the signal for the titles (``"m/s"`` for gusts).

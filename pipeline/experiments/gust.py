@@ -558,6 +558,7 @@ def record_analysis(
         "spectra": spectra,
         "slope": slope_fit,
         "counts": counts,
+        "counts_sigma": counts.sigma(),  # fitted once: the summary, table and figure share them
         "deadband": deadband,
         "vane_to_wing_delay_s": delay_s,
         "vane_to_wing_m": distance_m,
@@ -635,15 +636,18 @@ def _finite_or_none(value):
     return value if np.isfinite(value) else None
 
 
-def counts_table(counts) -> pd.DataFrame:
+def counts_table(counts, sigma="own") -> pd.DataFrame:
     """``counts.parquet``: the meter's table with the contract's unit-suffixed level columns.
 
     Parameters
     ----------
     counts : pipeline.analysis.counting.CountResult
         Result of :func:`pipeline.analysis.counting.count` [-].
+    sigma : {"own", "record"} or float or mapping
+        σ of the normalisation, as in ``CountResult.to_pandas`` (the mapping ``counts.sigma()``
+        returned spares fitting them again) [m/s].
     """
-    table = counts.to_pandas().rename(
+    table = counts.to_pandas(sigma=sigma).rename(
         columns={"level_lo": "level_lo_mps", "level_hi": "level_hi_mps"}
     )
     for column in table.columns:  # nullable counter numbers as plain floats for Parquet readers
@@ -679,7 +683,7 @@ def analysis_summary(a: AnalysisConfig, analysis: dict[str, Any]) -> dict[str, A
         "counting": {
             "level_width_mps": a.counting.level_width_mps,
             "deadband_mps": a.counting.deadband_mps,
-            "sigma_mps": {k: _finite_or_none(v) for k, v in analysis["counts"].sigma().items()},
+            "sigma_mps": {k: _finite_or_none(v) for k, v in analysis["counts_sigma"].items()},
         },
     }
 
@@ -692,7 +696,10 @@ def analysis_tables(analysis: dict[str, Any]) -> dict[str, pd.DataFrame]:
     analysis : dict
         Output of :func:`record_analysis` [-].
     """
-    return {"spectra": analysis["spectra"], "counts": counts_table(analysis["counts"])}
+    return {
+        "spectra": analysis["spectra"],
+        "counts": counts_table(analysis["counts"], sigma=analysis["counts_sigma"]),
+    }
 
 
 def analysis_figures(
@@ -722,7 +729,7 @@ def analysis_figures(
             x_name="gust $w_g$",
             y_name="CG acceleration $a$",
         ),
-        "counting_distributions": analysis["counts"].plot(),
+        "counting_distributions": analysis["counts"].plot(sigma=analysis["counts_sigma"]),
         "deadband_study": analysis["deadband"].plot(),
         "time_history": time_history_figure(timeseries, method=_method_words(a)),
     }
