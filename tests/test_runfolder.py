@@ -7,6 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -108,3 +109,31 @@ def test_write_failure_leaves_nothing(tmp_path, monkeypatch):
     with pytest.raises(OSError):
         write_run_folder(result, tmp_path / "calm")
     assert list(tmp_path.iterdir()) == []
+
+
+def test_write_parquet_round_trips_every_column_kind_and_is_reproducible(tmp_path):
+    from pipeline.outputs.runfolder import write_parquet
+
+    rng = np.random.default_rng(3)
+    frame = pd.DataFrame(
+        {
+            "distribution": ["maxima", "minima", "maxima", "peaks"] * 25,
+            "counter": pd.array([1, None, 3, 4] * 25, dtype="Int64"),
+            "gust_mps": rng.standard_normal(100),
+            "with_nan": np.where(np.arange(100) % 7 == 0, np.nan, 1.5),
+        }
+    )
+    write_parquet(frame, tmp_path / "a.parquet")
+    write_parquet(frame, tmp_path / "b.parquet")
+    assert (tmp_path / "a.parquet").read_bytes() == (tmp_path / "b.parquet").read_bytes()
+    pd.testing.assert_frame_equal(pd.read_parquet(tmp_path / "a.parquet"), frame)
+    import pyarrow.parquet as pq
+
+    # dictionary pages for the text column only (floats are all distinct: no use)
+    column_chunks = pq.ParquetFile(tmp_path / "a.parquet").metadata.row_group(0)
+    encodings = {
+        column_chunks.column(j).path_in_schema: column_chunks.column(j).encodings
+        for j in range(column_chunks.num_columns)
+    }
+    assert any("DICTIONARY" in e for e in encodings["distribution"])
+    assert not any("DICTIONARY" in e for e in encodings["gust_mps"])

@@ -30,7 +30,14 @@ def write_parquet(frame: pd.DataFrame, path: Path) -> None:
         Target file.
     """
     table = pa.Table.from_pandas(frame, preserve_index=False)
-    pq.write_table(table, path, compression="zstd")
+    # dictionary pages only for text columns: on measured floats (all values distinct) they
+    # triple the write time and grow the file (tests/test_runfolder.py reads every table back)
+    text = [
+        field.name
+        for field in table.schema
+        if pa.types.is_string(field.type) or pa.types.is_large_string(field.type)
+    ]
+    pq.write_table(table, path, compression="zstd", use_dictionary=text)
 
 
 def json_ready(value):
