@@ -2,17 +2,20 @@
 
 Prints:
 
-- whole ``gustpipe run`` steps/s ÷ bare JSBSim ``run()`` steps/s, for 60 s and 600 s records
-  (the default TR-89 scenario with that duration, figures and recording off). Both are fresh
-  processes of the same interpreter: the bare one imports JSBSim, loads and trims the same model
-  at the same rate and times its ``run()`` loop over the same number of steps (settling
-  included); the whole run is timed from outside, interpreter start to exit (target ≥ 0.5 at
-  600 s);
+- whole ``gustpipe run`` steps/s ÷ bare JSBSim steps/s, for 60 s and 600 s records (the default
+  TR-89 scenario with that duration, figures and recording off). Both are fresh processes of the
+  same interpreter, timed from outside, interpreter start to exit (the same process kind): the
+  bare one imports JSBSim, loads and trims the same model at the same rate and steps its
+  ``run()`` loop over the same number of steps (settling included), nothing else (target ≥ 0.5
+  at 600 s). The ratio against the bare loop alone (its ``run()`` calls, timed inside) is
+  printed beside it: it charges the run with the interpreter's and the libraries' start-up too;
 - the run's own accounting (``summary.json`` ``wall_time_s``): the non-flight stages ÷ the
   flight stage (target ≤ 1), and every part;
 - ``gustpipe validate`` of the default scenario, wall time of the whole process (target < 0.5 s);
 - the speed-up of a 6-case sweep of 30 s records on 2 workers over 1 worker, each sweep a fresh
-  ``gustpipe sweep`` process so that each pays its own start-up (target ≥ 1.8).
+  ``gustpipe sweep`` process so that each pays its own start-up (target ≥ 1.8), and beside it
+  the bound that start-up sets: a process importing what a case needs is timed alone (S), and
+  with the 1-worker sweep's time T₁, no 2-worker sweep can beat T₁ / (S + (T₁ − S)/2).
 
 Every measurement alternates with its baseline, ``--repeats`` times, and keeps the best of
 each, so that other load on the machine hits both alike; the load average is printed. Usage::
@@ -54,6 +57,15 @@ print(time.perf_counter() - started)
 """
 
 
+# what a sweep process imports before its first case: its start-up, serial in every sweep
+_CASE_IMPORTS = """
+import importlib
+from pipeline.experiments.gust import RUN_MODULES
+for name in RUN_MODULES:
+    importlib.import_module(name)
+"""
+
+
 def _environment() -> dict[str, str]:
     return {**os.environ, "PYTHONPATH": str(ROOT)}
 
@@ -75,8 +87,9 @@ def _run_case(duration_s: float, scratch: Path, repeats: int) -> dict:
     path = scratch / f"run_{duration_s:g}.yaml"
     path.write_text(yaml.safe_dump(data))
     steps = int(round((duration_s + data["settle_s"]) * data["sim_rate_hz"]))
-    bare_s, whole_s, times = [], [], []
+    bare_s, loop_s, whole_s, times = [], [], [], []
     for index in range(repeats):
+        started = time.perf_counter()
         done = subprocess.run(
             [sys.executable, "-c", _BARE, str(steps), str(data["sim_rate_hz"])],
             env=_environment(),
@@ -84,7 +97,8 @@ def _run_case(duration_s: float, scratch: Path, repeats: int) -> dict:
             capture_output=True,
             text=True,
         )
-        bare_s.append(float(done.stdout.split()[-1]))
+        bare_s.append(time.perf_counter() - started)
+        loop_s.append(float(done.stdout.split()[-1]))
         out = scratch / f"run_{duration_s:g}_{index}"
         whole_s.append(_wall_s(_gustpipe("run", str(path), "--out", str(out))))
         times.append(json.loads((out / "summary.json").read_text())["wall_time_s"])
@@ -92,6 +106,7 @@ def _run_case(duration_s: float, scratch: Path, repeats: int) -> dict:
     return {
         "steps": steps,
         "bare_s": min(bare_s),
+        "loop_s": min(loop_s),
         "whole_s": min(whole_s),
         "times": times[best],
     }
@@ -126,16 +141,17 @@ def main() -> None:
         for duration_s in args.durations:
             case = _run_case(duration_s, scratch, args.repeats)
             times = case["times"]
-            bare_rate = case["steps"] / case["bare_s"]
             whole_rate = case["steps"] / case["whole_s"]
             non_flight = sum(v for k, v in times.items() if k not in NOT_STAGES)
             print(
                 f"{duration_s:g} s record ({case['steps']} steps): whole run "
-                f"{case['whole_s']:.2f} s, bare JSBSim loop {case['bare_s']:.2f} s"
+                f"{case['whole_s']:.2f} s, bare JSBSim process {case['bare_s']:.2f} s "
+                f"(its run() loop {case['loop_s']:.2f} s)"
             )
             print(
-                f"  whole-run / bare steps/s   : {whole_rate / bare_rate:6.3f}  "
-                f"(target >= 0.5 at 600 s)"
+                f"  whole-run / bare steps/s   : {whole_rate * case['bare_s'] / case['steps']:6.3f}  "
+                f"(target >= 0.5 at 600 s; against the loop alone "
+                f"{whole_rate * case['loop_s'] / case['steps']:.3f})"
             )
             print(
                 f"  non-flight stages / flight : {non_flight / times['flight']:6.3f}  "
@@ -157,9 +173,13 @@ def main() -> None:
                 f"sweep {args.cases} x {args.case_seconds:g} s: 1 worker {min(serial_s):.2f} s, "
                 f"2 workers {min(pool_s):.2f} s"
             )
+            startup_s = min(_wall_s([sys.executable, "-c", _CASE_IMPORTS]) for _ in range(3))
+            serial = min(serial_s)
+            bound = serial / (startup_s + 0.5 * (serial - startup_s))
             print(
-                f"  speed-up                   : {min(serial_s) / min(pool_s):6.3f}  "
-                f"(target >= 1.8)"
+                f"  speed-up                   : {serial / min(pool_s):6.3f}  "
+                f"(target >= 1.8; start-up of a case's imports {startup_s:.2f} s bounds it "
+                f"at {bound:.2f})"
             )
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     print(f"load average (1 min) at end: {load:.2f} (other load lowers every ratio)")
