@@ -68,13 +68,13 @@ def _parse_gust(data, path):
 
 
 def _parse_engine(data, path):
-    from pipeline.experiments.engine import parse_engine_scenario
+    from pipeline.experiments.engine_scenario import parse_engine_scenario
 
     return parse_engine_scenario(data, base_dir=path.parent)
 
 
 def _parse_recorded(data, path):
-    from pipeline.experiments.recorded import parse_recorded_scenario
+    from pipeline.experiments.recorded_scenario import parse_recorded_scenario
 
     return parse_recorded_scenario(data, base_dir=path.parent)
 

@@ -360,7 +360,7 @@ def _plain(value: Any) -> Any:
     raise TypeError(f"a {type(value).__name__} is not a YAML value")
 
 
-def strict_validate(model, data: Any):
+def strict_validate(model, data: Any, context: dict | None = None):
     """Validate data against a pydantic model in strict mode, with JSON's types.
 
     A boolean is not a number, a number is not a string, a float is not a whole number; lists
@@ -372,6 +372,8 @@ def strict_validate(model, data: Any):
         The document's model.
     data : object
         Parsed YAML data (a mapping for any valid document).
+    context : dict, optional
+        Handed to the model's validators (pydantic's validation context) [-].
 
     Returns
     -------
@@ -392,4 +394,4 @@ def strict_validate(model, data: Any):
         text = json.dumps(data, default=_plain)
     except (TypeError, ValueError) as exc:
         raise DocumentError([f"(document): {exc}"]) from None
-    return model.model_validate_json(text, strict=True)
+    return model.model_validate_json(text, strict=True, context=context)

@@ -23,6 +23,7 @@ from pydantic import (
     ConfigDict,
     Field,
     ValidationError,
+    ValidationInfo,
     field_validator,
     model_validator,
 )
@@ -357,8 +358,13 @@ class Scenario(ScenarioDocument, _Section):
     outputs: OutputsConfig = OutputsConfig()
 
     @model_validator(mode="after")
-    def _known_aircraft(self) -> Scenario:
-        check_aircraft(self.aircraft, self.aircraft_path)
+    def _known_aircraft(self, info: ValidationInfo) -> Scenario:
+        checked = (info.context or {}).get("checked_aircraft")
+        model = (self.aircraft, self.aircraft_path)
+        if checked is None or model not in checked:
+            check_aircraft(*model)
+            if checked is not None:
+                checked.add(model)
         return self
 
     @model_validator(mode="after")
@@ -570,7 +576,12 @@ def require_mapping(data: Any) -> dict:
     return data
 
 
-def validate_document(model: type[BaseModel], data: Any, base_dir: str | Path | None = None):
+def validate_document(
+    model: type[BaseModel],
+    data: Any,
+    base_dir: str | Path | None = None,
+    context: dict | None = None,
+):
     """Validate a scenario document of any kind strictly; one :class:`ScenarioError` line per problem.
 
     Strict as in :func:`pipeline.documents.strict_validate`: a boolean is not a number, NaN
@@ -584,16 +595,20 @@ def validate_document(model: type[BaseModel], data: Any, base_dir: str | Path | 
         The parsed YAML document (a mapping for a valid scenario).
     base_dir : str or pathlib.Path, optional
         Folder a relative ``aircraft_path`` is relative to (:func:`anchor_paths`).
+    context : dict, optional
+        Validation context for the model's validators (see :func:`parse_scenario`) [-].
     """
     try:
-        return strict_validate(model, anchor_paths(require_mapping(data), base_dir))
+        return strict_validate(model, anchor_paths(require_mapping(data), base_dir), context)
     except ValidationError as exc:
         raise ScenarioError(validation_problems(exc, model)) from None
     except DocumentError as exc:
         raise ScenarioError([p.replace("(document)", "(scenario)") for p in exc.problems]) from None
 
 
-def parse_scenario(data: Any, base_dir: str | Path | None = None) -> Scenario:
+def parse_scenario(
+    data: Any, base_dir: str | Path | None = None, *, checked_aircraft: set | None = None
+) -> Scenario:
     """Validate already-loaded YAML data; raise :class:`ScenarioError` with one line per problem.
 
     Parameters
@@ -603,8 +618,13 @@ def parse_scenario(data: Any, base_dir: str | Path | None = None) -> Scenario:
     base_dir : str or pathlib.Path, optional
         Folder a relative ``aircraft_path`` is relative to (the scenario file's); default the
         working directory. The scenario holds the absolute path.
+    checked_aircraft : set, optional
+        The caller's record of ``(aircraft, aircraft_path)`` pairs whose model files were
+        checked already (a sweep validating hundreds of cases of one model): those are not read
+        again, a new pair is checked and added. None: always check [-].
     """
-    return validate_document(Scenario, data, base_dir)
+    context = None if checked_aircraft is None else {"checked_aircraft": checked_aircraft}
+    return validate_document(Scenario, data, base_dir, context)
 
 
 def read_scenario_data(path: str | Path) -> Any:

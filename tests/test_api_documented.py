@@ -69,6 +69,8 @@ MODULES = [
     "pipeline.outputs.engine_report",
     "pipeline.flight_record",
     "pipeline.experiments.recorded",
+    "pipeline.experiments.recorded_scenario",
+    "pipeline.experiments.engine_scenario",
 ]
 
 

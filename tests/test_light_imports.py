@@ -11,10 +11,14 @@ import subprocess
 import sys
 
 import pytest
+import yaml
 
 from pipeline.data import default_scenario, scenarios_root
 
 SHIPPED_SWEEP = scenarios_root() / "sweeps" / "coverage.yaml"
+SHIPPED_ENGINE = scenarios_root() / "engine" / "queenair_test_cell.yaml"
+SHIPPED_TURBOJET = scenarios_root() / "engine" / "jr100h_test_cell.yaml"
+SHIPPED_RECORDED = scenarios_root() / "recorded" / "tr89_580m_minute.yaml"
 
 # libraries that cost 0.2–1.7 s each to import and that these commands do not use
 HEAVY = ("scipy", "pandas", "matplotlib", "rerun", "jsbsim", "pyarrow", "dask")
@@ -48,13 +52,43 @@ def _loaded_after(*argv: str) -> tuple[int, set[str]]:
         ("schema",),
         ("validate", str(default_scenario())),
         ("validate", str(SHIPPED_SWEEP)),
+        ("validate", str(SHIPPED_ENGINE)),
+        ("validate", str(SHIPPED_TURBOJET)),
     ],
-    ids=["help", "version", "schema", "validate", "validate-sweep"],
-)
+    ids=["help", "version", "schema", "validate", "validate-sweep", "validate-engine",
+         "validate-turbojet"],
+)  # fmt: skip
 def test_command_imports_nothing_heavy(argv):
     code, loaded = _loaded_after(*argv)
     assert code == 0
     assert not loaded & set(HEAVY), f"{argv[0]} imported {sorted(loaded & set(HEAVY))}"
+
+
+def test_validating_a_recorded_scenario_reads_its_data_and_nothing_more():
+    # the data file is read to check it against the analysis: pandas (and pyarrow for
+    # Parquet data) are what that needs; the analysis and the physics are not loaded
+    code, loaded = _loaded_after("validate", str(SHIPPED_RECORDED))
+    assert code == 0
+    heavy = loaded & (set(HEAVY) - {"pandas", "pyarrow"})
+    assert not heavy, f"validate imported {sorted(heavy)}"
+
+
+def test_a_sweep_reads_each_model_once_and_still_checks_every_model(tmp_path, monkeypatch):
+    import pipeline.scenario as scenario_module
+    from pipeline.sweep import SweepError, plan_sweep
+
+    reads = []
+    check = scenario_module.check_model_files
+    monkeypatch.setattr(scenario_module, "check_model_files", lambda p: reads.append(p) or check(p))
+    document = yaml.safe_load(SHIPPED_SWEEP.read_text())
+    document["axes"] = {"seed": {"seeds": 20}}
+    plan = plan_sweep(document, base_dir=SHIPPED_SWEEP.parent)
+    assert len(plan.cases) == 20
+    assert len(reads) == 1  # one model, read once for the base and its 20 cases
+    # control: a case naming a model that does not exist is refused, naming the case
+    document["axes"] = {"aircraft": ["queenair_b65", "no_such_airplane"]}
+    with pytest.raises(SweepError, match=r"axes\.aircraft\[1\].*unknown aircraft 'no_such_airplane'"):
+        plan_sweep(document, base_dir=SHIPPED_SWEEP.parent)
 
 
 def test_the_probe_sees_heavy_imports():

@@ -410,6 +410,8 @@ def plan_sweep(data: Any, base_dir: str | Path = ".") -> SweepPlan:
         raise SweepError([f"axes: {len(entries) * len(combos)} cases, more than {_MAX_CASES}"])
 
     base_dict = base.to_dict()
+    # the cases share a handful of models: each one's files are read once per plan
+    checked_aircraft = {(base.aircraft, base.aircraft_path)}
     cases: list[Case] = []
     seen: dict[str, str] = {}
     names: dict[str, str] = {}
@@ -432,7 +434,9 @@ def plan_sweep(data: Any, base_dir: str | Path = ".") -> SweepPlan:
                 parameters[path] = axes[path][j]
             label = ", ".join(dict.fromkeys(sources.values())) or "base"
             try:
-                scenario = parse_scenario(scenario_data, base_dir=base_dir)
+                scenario = parse_scenario(
+                    scenario_data, base_dir=base_dir, checked_aircraft=checked_aircraft
+                )
             except ScenarioError as exc:
                 problems += [_attribute(p, sources) for p in exc.problems]
                 continue
@@ -451,7 +455,7 @@ def plan_sweep(data: Any, base_dir: str | Path = ".") -> SweepPlan:
                 problems.append(f"{label}: case name {name!r} already used by {names[name]}")
                 continue
             names[name] = label
-            scenario = parse_scenario({**resolved, "name": name})
+            scenario = parse_scenario({**resolved, "name": name}, checked_aircraft=checked_aircraft)
             parameter_names.update(dict.fromkeys(parameters))
             cases.append(
                 Case(
