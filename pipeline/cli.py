@@ -106,8 +106,9 @@ def _run_gust(scenario, out_dir):
 
 def _run_engine(scenario, out_dir):
     from pipeline.experiments.engine import run_engine_scenario
+    from pipeline.results import process_started_s
 
-    return run_engine_scenario(scenario, out_dir)
+    return run_engine_scenario(scenario, out_dir, started_s=process_started_s())
 
 
 def _run_recorded(scenario, out_dir):

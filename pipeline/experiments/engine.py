@@ -824,13 +824,16 @@ def run_engine_experiment(
             times["free_flight_comparison"] = round(time.perf_counter() - tick, 4)
     except ValueError as exc:  # an identification that the records cannot support
         raise FlightError(f"engine experiment: {exc}") from exc
+    tick = time.perf_counter()
     result = _assemble(
         scenario, plant, experiment, cell_experiment, points, band, linearity, free_flight
     )
     if governor is not None:
         result.summary["engine"]["governor"] = governor["summary"]
         result.tables["governor_response"] = governor["table"]
-    times["total"] = round(time.perf_counter() - started, 4)
+    # the parts partition the experiment: band, each point, the optional tests, assembling
+    # (summary, tables, drawing the figures)
+    times["assemble"] = round(time.perf_counter() - tick, 4)
     result.summary["wall_time_s"] = times
     return result
 
@@ -1962,6 +1965,8 @@ def write_engine_run_folder(
     out_dir: str | Path,
     report: dict | None = None,
     controls: dict[str, EngineResult] | None = None,
+    *,
+    started_s: float | None = None,
 ) -> Path:
     """Write an engine experiment's run folder atomically.
 
@@ -1984,27 +1989,51 @@ def write_engine_run_folder(
     controls : dict of EngineResult, optional
         The report's control experiments: ``controls/<name>/summary.json`` and
         ``scenario.yaml`` each.
+    started_s : float, optional
+        :func:`time.perf_counter` reading of the process start: ``summary.json``
+        ``wall_time_s`` then gets ``startup`` (to the experiment's start) and ``total`` [s].
 
     Returns
     -------
     pathlib.Path
     """
-    from pipeline.outputs.runfolder import atomic_folder, write_parquet, write_results
+    from pipeline.outputs.runfolder import (
+        atomic_folder,
+        write_figures,
+        write_parquet,
+        write_results,
+        write_summary,
+        write_tables,
+    )
+
+    times = dict(result.summary.get("wall_time_s", {}))
+
+    def since(tick: float, name: str) -> None:
+        times[name] = round(time.perf_counter() - tick, 4)
 
     with atomic_folder(out_dir, "run", "engine") as staging:
+        tick = time.perf_counter()
         if result.timeseries is not None and result.scenario.outputs.timeseries:
             write_parquet(result.timeseries, staging / "timeseries.parquet")
-        write_results(
-            staging, result.scenario.to_yaml(), result.summary, result.tables, result.figures
-        )
+        write_tables(staging, result.scenario.to_yaml(), result.tables)
         for name, control in (controls or {}).items():
             folder = staging / "controls" / name
             folder.mkdir(parents=True)
             write_results(folder, control.scenario.to_yaml(), control.summary, {}, {})
-        if report is not None:
+        since(tick, "write_tables")
+        if result.figures:
+            tick = time.perf_counter()
+            write_figures(staging, result.figures)
+            since(tick, "figures")
+        if report is not None:  # after the figures: the report embeds them
             from pipeline.outputs.engine_report import write_findings_report
 
+            tick = time.perf_counter()
             write_findings_report(report, staging)
+            since(tick, "write_report")
+        if started_s is not None:
+            times["total"] = round(time.perf_counter() - started_s, 4)
+        write_summary(staging, {**result.summary, "wall_time_s": times})
     return Path(out_dir)
 
 
@@ -2012,6 +2041,8 @@ def run_engine_scenario(
     scenario: EngineScenario,
     out_dir: str | Path,
     plant_factory: Callable[[str], Any] | None = None,
+    *,
+    started_s: float | None = None,
 ) -> Path:
     """Run an engine scenario and write its run folder (what ``gustpipe run`` calls).
 
@@ -2023,6 +2054,9 @@ def run_engine_scenario(
         Run folder to write.
     plant_factory : callable, optional
         Plant factory (tests); default JSBSim.
+    started_s : float, optional
+        :func:`time.perf_counter` reading of the process start, for ``wall_time_s.startup``
+        and ``total`` (``gustpipe run`` passes it) [s].
 
     Returns
     -------
@@ -2034,16 +2068,23 @@ def run_engine_scenario(
     pipeline.flight.FlightError
         Any failure while running; no run folder is left behind.
     """
+    run_started_s = time.perf_counter()
     result = run_engine_experiment(scenario, plant_factory)
-    report = None
-    if scenario.report.findings == "tr238":
-        controls = {}
-        for name in scenario.report.controls:
-            data = tr238.control_scenario_data(scenario.to_dict(), name)
-            controls[name] = run_engine_experiment(parse_engine_scenario(data))
-        report = findings_report(result, controls)
-        return write_engine_run_folder(result, out_dir, report, controls)
-    return write_engine_run_folder(result, out_dir)
+    times = result.summary["wall_time_s"]
+    if started_s is not None:
+        times["startup"] = round(run_started_s - started_s, 4)
+    if scenario.report.findings != "tr238":
+        return write_engine_run_folder(result, out_dir, started_s=started_s)
+    tick = time.perf_counter()
+    controls = {}
+    for name in scenario.report.controls:
+        data = tr238.control_scenario_data(scenario.to_dict(), name)
+        controls[name] = run_engine_experiment(parse_engine_scenario(data))
+    times["controls"] = round(time.perf_counter() - tick, 4)
+    tick = time.perf_counter()
+    report = findings_report(result, controls)
+    times["findings"] = round(time.perf_counter() - tick, 4)
+    return write_engine_run_folder(result, out_dir, report, controls, started_s=started_s)
 
 
 def findings_report(result: EngineResult, controls: dict[str, EngineResult] | None = None) -> dict:

@@ -375,25 +375,54 @@ def write_results(
     figures : dict of str to matplotlib.figure.Figure, optional
         Written as ``figures/<name>.png``.
     """
-    _write_tables(folder, scenario_yaml, tables)
-    _write_figures(folder, figures)
-    _write_summary(folder, summary)
+    write_tables(folder, scenario_yaml, tables)
+    write_figures(folder, figures)
+    write_summary(folder, summary)
 
 
-def _write_tables(folder: Path, scenario_yaml: str, tables) -> None:
+def write_tables(folder: Path, scenario_yaml: str, tables) -> None:
+    """``scenario.yaml`` and one ``<name>.parquet`` per table.
+
+    Parameters
+    ----------
+    folder : pathlib.Path
+        Folder to write into (a staging folder of :func:`atomic_folder`).
+    scenario_yaml : str
+        The resolved scenario as YAML.
+    tables : dict of str to pandas.DataFrame or None
+        The tables by file name.
+    """
     (folder / "scenario.yaml").write_text(scenario_yaml, encoding="utf-8")
     for name, table in (tables or {}).items():
         write_parquet(table, folder / f"{name}.parquet")
 
 
-def _write_figures(folder: Path, figures) -> None:
+def write_figures(folder: Path, figures) -> None:
+    """``figures/<name>.png`` per figure (none: no ``figures`` folder).
+
+    Parameters
+    ----------
+    folder : pathlib.Path
+        Folder to write into (a staging folder of :func:`atomic_folder`).
+    figures : dict of str to matplotlib.figure.Figure or None
+        The figures by file name.
+    """
     if figures:
         (folder / "figures").mkdir()
         for name, figure in figures.items():
             figure.savefig(folder / "figures" / f"{name}.png", dpi=110)
 
 
-def _write_summary(folder: Path, summary: dict) -> None:
+def write_summary(folder: Path, summary: dict) -> None:
+    """``summary.json``, indented, NaN and infinities as null (:func:`json_ready`).
+
+    Parameters
+    ----------
+    folder : pathlib.Path
+        Folder to write into (a staging folder of :func:`atomic_folder`).
+    summary : dict
+        The summary.
+    """
     (folder / "summary.json").write_text(
         json.dumps(json_ready(summary), indent=2, allow_nan=False) + "\n", encoding="utf-8"
     )
@@ -442,7 +471,7 @@ def write_run_folder(
         write_parquet(result.timeseries, staging / "timeseries.parquet")
         if result.tape is not None:
             write_parquet(result.tape, staging / "tape.parquet")
-        _write_tables(staging, result.scenario.to_yaml(), result.tables)
+        write_tables(staging, result.scenario.to_yaml(), result.tables)
         _since(started, times, "write_tables")
         if result.scenario.outputs.recording:
             started = time.perf_counter()
@@ -463,9 +492,9 @@ def write_run_folder(
             _since(started, times, "recording")
         if result.figures:
             started = time.perf_counter()
-            _write_figures(staging, result.figures)
+            write_figures(staging, result.figures)
             _since(started, times, "figures")
         if started_s is not None:
             times["total"] = round(time.perf_counter() - started_s, 4)
-        _write_summary(staging, {**result.summary, "wall_time_s": times})
+        write_summary(staging, {**result.summary, "wall_time_s": times})
     return Path(out_dir)
