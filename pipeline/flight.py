@@ -445,8 +445,18 @@ class Airplane:
         )
 
     # -- trim ---------------------------------------------------------------------------------
-    def trim(self) -> TrimResult:
+    def trim(self, known: TrimResult | None = None) -> TrimResult:
         """Trim straight and level at the condition; raise :class:`FlightError` if it fails.
+
+        Parameters
+        ----------
+        known : TrimResult, optional
+            The solution of another instance of the same model at the same condition and rate
+            (the flown airplane's, for the reference's second instance): its angle of attack,
+            throttle and elevator are taken without the search, then evaluated and checked as a
+            solved trim is (the engine settled at that throttle; the residuals must pass). The
+            state equals the solved one to the engine's settling tolerance (1e-7 rpm). None:
+            solve [-].
 
         Returns
         -------
@@ -455,7 +465,8 @@ class Airplane:
         """
         if self.trim_result is not None:
             return self.trim_result  # trimmed already: a second solve would restart the engines
-        from scipy import optimize
+        if known is not None and not isinstance(known, TrimResult):
+            raise ValueError(f"known: expected a TrimResult or None, got {type(known).__name__}")
 
         fdm = self.fdm
         c = self.condition
@@ -477,7 +488,19 @@ class Airplane:
             fdm[f"fcs/advance-cmd-norm[{i}]"] = advance
         self._set_controls(throttle0, elevator0)
         self._run_frames(self.ENGINE_SETTLE_S)
+        if known is None:
+            alpha, elevator, throttle, converged, evaluations = self._solve_trim(
+                alpha0, elevator0
+            )
+        else:
+            alpha, elevator, throttle = known.alpha_rad, known.elevator_norm, known.throttle
+            converged, evaluations = known.converged, 0
+        return self._final_trim(alpha, elevator, throttle, converged, evaluations)
 
+    def _solve_trim(self, alpha0: float, elevator0: float):
+        from scipy import optimize
+
+        c = self.condition
         # Nested solve. The engine state depends on the throttle alone (α changes the propeller's
         # advance ratio by cos α, negligibly), so the outer 1-D root finder moves the throttle
         # and lets engine and governor settle; the inner one solves ẇ = q̇ = 0 over (α, elevator),
@@ -530,12 +553,11 @@ class Airplane:
             )
         throttle, outer = optimize.brentq(udot, low, high, xtol=1e-10, full_output=True)
         (alpha, elevator), _ = inner(throttle)
+        return alpha, elevator, throttle, outer.converged, evaluations
 
-        class _Solution:  # what the result reports about the solve
-            success = outer.converged
-            nfev = evaluations
-
-        solution = _Solution()
+    def _final_trim(self, alpha, elevator, throttle, converged: bool, evaluations: int):
+        fdm = self.fdm
+        c = self.condition
         # final evaluation at the solution, the engine fully settled
         self._set_state(alpha)
         self._set_controls(throttle, elevator)
@@ -568,8 +590,8 @@ class Airplane:
             residual_pdot_radps2=float(acc[3]),
             residual_qdot_radps2=float(acc[4]),
             residual_rdot_radps2=float(acc[5]),
-            iterations=int(solution.nfev),
-            converged=bool(solution.success),
+            iterations=int(evaluations),
+            converged=bool(converged),
         )
         problems = []
         if not 0.0 < throttle <= 1.0:

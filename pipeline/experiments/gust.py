@@ -343,12 +343,19 @@ def flight_stage(
 
 
 def reference_stage(
-    scenario: Scenario, stations: Stations, gusts: GustHistory, f_hz: np.ndarray
+    scenario: Scenario,
+    stations: Stations,
+    gusts: GustHistory,
+    f_hz: np.ndarray,
+    *,
+    trim: TrimResult | None = None,
 ) -> airframe.ReferenceResponse:
     """The linear reference response (vane gust → CG acceleration) of the complete airframe.
 
-    A second instance of the airplane is trimmed and linearised (a few milliseconds), so the
-    flight itself is untouched.
+    A second instance of the airplane is trimmed and linearised, so the flight itself is
+    untouched; given the flown airplane's trim, the second instance takes its solution instead of
+    searching again (:meth:`pipeline.flight.Airplane.trim`, ``known``; the linear model then
+    agrees with a solved one to ~1e-7, tests/test_reference_trim.py).
 
     Parameters
     ----------
@@ -360,6 +367,8 @@ def reference_stage(
         Output of :func:`gust_stage` (elements and strips) [-].
     f_hz : numpy.ndarray
         Frequencies, e.g. those of the spectral estimate [Hz].
+    trim : TrimResult, optional
+        The flown airplane's trim at the same condition; None: solve it again [-].
     """
     condition = FlightCondition(
         altitude_m=scenario.flight.altitude_m,
@@ -372,7 +381,7 @@ def reference_stage(
         sim_rate_hz=scenario.sim_rate_hz,
         aircraft_root=scenario.aircraft_root(),
     )
-    trim = airplane.trim()
+    trim = airplane.trim(known=trim)
     longitudinal = airplane.linearise_longitudinal()
     # step the reference as JSBSim steps the flight (its integrators; α̇ one frame late)
     stepping = airframe.RigidStepping.from_jsbsim(**airplane.integrator_codes())
@@ -565,13 +574,15 @@ def record_analysis(
     }
 
 
-def _reference_columns(scenario: Scenario, stations: Stations, gusts: GustHistory, analysis):
+def _reference_columns(
+    scenario: Scenario, stations: Stations, gusts: GustHistory, analysis, trim: TrimResult
+):
     """Add the linear reference (``gain_reference``, ``phase_reference_rad`` with the same
     vane→wing delay removed as ``phase_rad``, ``coherency_reference``) to the spectra table."""
     spectra = analysis["spectra"]
     f_hz = spectra["f_hz"].to_numpy()
     below = f_hz < 0.5 * scenario.sim_rate_hz  # the reference's discrete filters end there
-    reference = reference_stage(scenario, stations, gusts, f_hz[below])
+    reference = reference_stage(scenario, stations, gusts, f_hz[below], trim=trim)
     reference = reference.remove_delay(analysis["vane_to_wing_delay_s"])
     for column, values in (
         ("gain_reference", reference.gain),
@@ -792,7 +803,9 @@ def run_scenario(scenario: Scenario) -> RunResult:
         timeseries[column] = measured[column].to_numpy()
     record = measured
     analysis = _timed(times, "analysis", analysis_stage, scenario, record, stations)
-    reference = _timed(times, "reference", _reference_columns, scenario, stations, gusts, analysis)
+    reference = _timed(
+        times, "reference", _reference_columns, scenario, stations, gusts, analysis, trim
+    )
     budget = None
     if scenario.analysis.error_budget.enabled:
         effects = scenario.analysis.error_budget.effects
