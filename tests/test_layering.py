@@ -61,7 +61,7 @@ def _arrows() -> list[tuple[str, str, str]]:
     arrows = []
     for path in sorted(PACKAGE.rglob("*.py")):
         module = _module_name(path)
-        for target in _imports(path):
+        for target in sorted(_imports(path)):  # a set: sorted, so every xdist worker agrees
             room = _room(target)
             if room is not None and room in FLOOR_OF and room != _room(module):
                 arrows.append((module, target, room))
