@@ -429,22 +429,31 @@ def main(argv: list[str] | None = None) -> int:
     SIGINT (Ctrl-C) and SIGTERM stop any command with one line on stderr and exit code 130
     (143 for SIGTERM); what the command was writing is removed (:mod:`pipeline.interrupts`).
     """
-    from pipeline.interrupts import as_interrupted, signals_as_interrupts
+    from pipeline.interrupts import as_interrupted, pending_interrupt, signals_as_interrupts
+
+    def interrupted(interrupt) -> int:
+        detail = f": {interrupt.detail}" if interrupt.detail else ""
+        print(f"gustpipe: interrupted ({interrupt.signal_name}){detail}", file=sys.stderr)
+        return interrupt.exit_code
 
     with signals_as_interrupts():
         try:
             args = build_parser().parse_args(argv)
             return args.func(args)
         except KeyboardInterrupt as exc:
-            interrupt = as_interrupted(exc)
-            detail = f": {interrupt.detail}" if interrupt.detail else ""
-            print(f"gustpipe: interrupted ({interrupt.signal_name}){detail}", file=sys.stderr)
-            return interrupt.exit_code
+            return interrupted(as_interrupted(exc))
         except BrokenPipeError:
             # the reader went away (``gustpipe scenarios | head``): nothing left to say to it;
             # stdout goes to /dev/null so that the interpreter's final flush does not fail again
             os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
             return 141  # 128 + SIGPIPE, what a shell reports for a killed writer
+        except Exception:
+            # an interrupt that a library turned into its own error (pandas' C modules fail
+            # their import with ImportError when interrupted while they initialise)
+            interrupt = pending_interrupt()
+            if interrupt is None:
+                raise
+            return interrupted(interrupt)
 
 
 if __name__ == "__main__":

@@ -66,6 +66,36 @@ def as_interrupted(exc: BaseException) -> Interrupted:
     return exc if isinstance(exc, Interrupted) else Interrupted(signal.SIGINT)
 
 
+# The signals received by each active signals_as_interrupts, innermost last (signal handling is
+# the process's: this is its state, not a configuration).
+_RECEIVED: list[list[int]] = []
+
+
+def pending_interrupt() -> Interrupted | None:
+    """The interrupt a signal raised inside :func:`signals_as_interrupts`, or None.
+
+    Library code may turn the :class:`Interrupted` it receives into another error (a C
+    extension interrupted while it initialises fails its import with ``ImportError``) or
+    swallow it (``except ImportError`` around an optional import); the signal was still asked
+    for, and this says so.
+    """
+    if _RECEIVED and _RECEIVED[-1]:
+        return Interrupted(_RECEIVED[-1][0])
+    return None
+
+
+def raise_if_interrupted() -> None:
+    """Raise the pending interrupt again, if a signal was received and its exception lost.
+
+    Called where work starts (each stage of a run) and before an output folder is put in place,
+    so that an interrupt swallowed by library code stops the command at the next such point.
+    Outside :func:`signals_as_interrupts` this does nothing.
+    """
+    interrupt = pending_interrupt()
+    if interrupt is not None:
+        raise interrupt
+
+
 def _in_main_thread() -> bool:
     return threading.current_thread() is threading.main_thread()
 
@@ -96,12 +126,14 @@ def signals_as_interrupts() -> Iterator[None]:
             os._exit(128 + signum)
 
     previous = {signum: signal.getsignal(signum) for signum in STOP_SIGNALS}
+    _RECEIVED.append(received)
     for signum in STOP_SIGNALS:
         signal.signal(signum, handler)
     try:
         yield
     finally:
         _restore(previous)
+        _RECEIVED.remove(received)
 
 
 @contextlib.contextmanager

@@ -28,6 +28,7 @@ from pipeline.flight import (
     TrimResult,
 )
 from pipeline.instruments import InstrumentSpec, measure
+from pipeline.interrupts import raise_if_interrupted
 from pipeline.reconstruct import (
     analysis_acceleration,
     processed_truth,
@@ -747,6 +748,7 @@ def analysis_figures(
 
 
 def _timed(times: dict[str, float], name: str, func: Callable, *args):
+    raise_if_interrupted()  # a Ctrl-C swallowed by a library's import stops the run here
     started = time.perf_counter()
     try:
         out = func(*args)

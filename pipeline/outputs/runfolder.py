@@ -250,13 +250,14 @@ def atomic_folder(out_dir: str | Path, kind: str = "run", experiment: str | None
     OutputFolderError
         The folder rule refuses ``out_dir`` (nothing is written).
     """
-    from pipeline.interrupts import deferred_signals
+    from pipeline.interrupts import deferred_signals, raise_if_interrupted
 
     real = check_output_folder(out_dir, kind)
     real.parent.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(prefix=f".{real.name}.partial-", dir=real.parent))
     try:
         yield staging
+        raise_if_interrupted()  # a signal whose exception library code swallowed: not in place
         write_marker(staging, kind, experiment)
         os.chmod(staging, folder_mode())
         with deferred_signals():
