@@ -55,11 +55,14 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pandas as pd
 import scipy.fft
+from numpy.lib.stride_tricks import sliding_window_view
+from scipy import interpolate
 
 from pipeline.atmosphere import _checks
 from pipeline.atmosphere.patchy import PatchModulation, draw_patches
 from pipeline.atmosphere.spectra import (
     VON_KARMAN_SCALE_RATIO,
+    _lateral_length,
     lateral_cross_psd,
     psd,
     scale_8785c_m,
@@ -71,11 +74,17 @@ if TYPE_CHECKING:
 # Frequency lines per block when building the amplitudes: bounds the memory of the
 # cross-spectral matrices. Draws are made in line order, so the field does not depend on it.
 _LINES_PER_BLOCK = 1 << 15
+# Spacing in ζ = asinh(ℓΩ) of the spectral lines where the spanwise factors are computed
+# exactly; cubic spline in ζ between them (module notes: error below 1e-?).
+_FACTOR_NODE_STEP = 0.01
 # Points per block when evaluating the spline.
 _POINTS_PER_BLOCK = 1 << 14
 # Lateral positions closer than this are the same position [m].
 _SAME_POSITION_M = 1e-6
 _SPLINE_OFFSETS = np.arange(-2, 4)
+# Positions within this many grid steps of an evenly stepped series (a whole number of grid
+# steps apart) are evaluated as that series: float rounding of x/dx is ~1e-11 on long tracks.
+_STEP_TOLERANCE = 1e-8
 # Largest field stored (1 GB of float64; synthesis peaks at about 2.5 times that).
 _MAX_STORED_VALUES = 125_000_000
 
@@ -150,8 +159,47 @@ def _quintic_bspline(s: np.ndarray) -> np.ndarray:
     ) / 120.0
 
 
+def _whole_steps(grid_position: np.ndarray) -> tuple[float, int] | None:
+    """(u_0, m) if the positions are u_0 + m·j (whole m ≥ 1) to ``_STEP_TOLERANCE``, else None."""
+    count = grid_position.size
+    if count < 2:
+        return None
+    start = float(grid_position[0])
+    step = round((float(grid_position[-1]) - start) / (count - 1))
+    if step < 1:
+        return None
+    deviation = grid_position - (start + step * np.arange(count))
+    if np.max(np.abs(deviation)) > _STEP_TOLERANCE:
+        return None
+    return start, step
+
+
+def _evaluate_spline_steps(
+    coefficients: np.ndarray, start: float, step: int, count: int
+) -> np.ndarray:
+    """The spline at u_j = start + step·j: one set of six weights, a 6-tap filter on the grid."""
+    base = math.floor(start)
+    weights = _quintic_bspline((start - base) - _SPLINE_OFFSETS)
+    first = base + int(_SPLINE_OFFSETS[0])
+    stop = first + step * (count - 1) + _SPLINE_OFFSETS.size
+    if 0 <= first and stop <= coefficients.shape[1]:
+        window = coefficients[:, first:stop]
+    else:  # the taps reach across the periodic wrap
+        window = np.take(coefficients, np.arange(first, stop), axis=1, mode="wrap")
+    taps = sliding_window_view(window, _SPLINE_OFFSETS.size, axis=1)[:, ::step]
+    return taps @ weights
+
+
 def _evaluate_spline(coefficients: np.ndarray, grid_position: np.ndarray) -> np.ndarray:
     """Periodic quintic B-spline with ``coefficients`` (K, N) at positions u = x/dx (M,)."""
+    steps = _whole_steps(grid_position)
+    if steps is not None:
+        return _evaluate_spline_steps(coefficients, *steps, grid_position.size)
+    return _evaluate_spline_points(coefficients, grid_position)
+
+
+def _evaluate_spline_points(coefficients: np.ndarray, grid_position: np.ndarray) -> np.ndarray:
+    """The spline at arbitrary positions u (M,): six weights per point."""
     n_grid = coefficients.shape[1]
     out = np.empty((coefficients.shape[0], grid_position.size))
     for start in range(0, grid_position.size, _POINTS_PER_BLOCK):
@@ -462,16 +510,109 @@ def _block_factors(cross: np.ndarray) -> np.ndarray:
         return eigenvectors * np.sqrt(np.maximum(eigenvalues, 0.0))[:, None, :]
 
 
+class _SpanwiseFactors:
+    """A(Ω) g for factors A with A Aᵀ = G(Ω), the cross-spectral matrix of the lateral positions.
+
+    Exact (Cholesky of G) at node lines spaced ``node_step`` apart in ζ = asinh(ℓΩ); at every
+    line √Φ(Ω) times the cubic spline in ζ through the nodes' A/√Φ (the Cholesky factor of the
+    coherency matrix, smooth in ζ). ``node_step=0``, σ = 0, or a matrix that is not positive
+    definite at a node (where the fallback square root is not smooth) makes every line exact.
+    """
+
+    def __init__(
+        self, model, sigma, scale, convention, slope, positions, d_omega, n_lines, node_step
+    ):
+        self._spectrum = (model, sigma, scale, convention, slope)
+        separations = np.abs(np.subtract.outer(np.asarray(positions), np.asarray(positions)))
+        distinct, inverse = np.unique(np.round(separations, 9), return_inverse=True)
+        self._distinct = distinct
+        self._inverse = inverse.reshape(separations.shape)
+        self._d_omega = d_omega
+        self._pieces = None
+        if node_step <= 0.0 or sigma == 0.0:
+            return
+        self._ell = _lateral_length(model, scale, convention)[1]
+        zeta_last = math.asinh(self._ell * (n_lines - 1) * d_omega)
+        targets = np.sinh(np.arange(math.ceil(zeta_last / node_step) + 1) * node_step)
+        nodes = np.unique(np.minimum(np.rint(targets / (self._ell * d_omega)), n_lines - 1))
+        if nodes.size >= n_lines:
+            return
+        omega = nodes * d_omega
+        try:
+            exact = np.linalg.cholesky(self._cross(omega))
+        except np.linalg.LinAlgError:
+            return
+        normalised = exact / np.sqrt(self._auto(omega))[:, None, None]
+        self._node_zeta = np.arcsinh(self._ell * omega)
+        # A/√Φ depends on c² = 1 + sinh²ζ: even in ζ, so its slope at ζ = 0 is zero
+        spline = interpolate.CubicSpline(
+            self._node_zeta,
+            normalised.reshape(nodes.size, -1),
+            bc_type=((1, np.zeros(normalised[0].size)), "not-a-knot"),
+        )
+        # piece p: coefficients of (ζ − ζ_p)³, ², ¹, ⁰ for the K² entries, shape (4, K²)
+        self._pieces = np.ascontiguousarray(spline.c.transpose(1, 0, 2))
+
+    def _cross(self, omega: np.ndarray) -> np.ndarray:
+        model, sigma, scale, convention, slope = self._spectrum
+        cross = lateral_cross_psd(
+            model, omega[:, None], self._distinct[None, :], sigma, scale, convention, slope=slope
+        )
+        return cross[:, self._inverse]
+
+    def _auto(self, omega: np.ndarray) -> np.ndarray:
+        model, sigma, scale, convention, slope = self._spectrum
+        return psd(model, omega, sigma, scale, "w", convention, slope=slope)
+
+    def _interpolated(self, omega: np.ndarray) -> np.ndarray:
+        # Ascending lines fall into runs of one spline piece each: one small matmul per run.
+        zeta = np.arcsinh(self._ell * omega)
+        piece = np.searchsorted(self._node_zeta, zeta, side="right") - 1
+        piece = np.clip(piece, 0, self._pieces.shape[0] - 1)
+        offset = zeta - self._node_zeta[piece]
+        powers = np.stack((offset**3, offset**2, offset, np.ones_like(offset)), axis=1)
+        factors = np.empty((omega.size, self._pieces.shape[2]))
+        starts = np.flatnonzero(np.diff(piece, prepend=-1))
+        for first, stop in zip(starts, np.append(starts[1:], omega.size), strict=True):
+            np.matmul(powers[first:stop], self._pieces[piece[first]], out=factors[first:stop])
+        size = self._inverse.shape[0]
+        return factors.reshape(omega.size, size, size)
+
+    def times(self, lines: np.ndarray, normal: np.ndarray) -> np.ndarray:
+        """A(Ω_n) g_n, g = normal[..., 0] + i normal[..., 1], for ascending spectral lines n.
+
+        ``lines`` (m,), ``normal`` (m, K, 2); returns (m, K) complex.
+        """
+        omega = lines * self._d_omega
+        if self._pieces is None:
+            phasors = normal[..., 0] + 1j * normal[..., 1]
+            return np.einsum("mij,mj->mi", _block_factors(self._cross(omega)), phasors)
+        parts = self._interpolated(omega) @ normal
+        parts *= np.sqrt(self._auto(omega))[:, None, None]
+        return parts[..., 0] + 1j * parts[..., 1]
+
+
 def _amplitudes(
-    model, sigma, scale, component, convention, slope, positions, n_grid, dx, rng
+    model,
+    sigma,
+    scale,
+    component,
+    convention,
+    slope,
+    positions,
+    n_grid,
+    dx,
+    rng,
+    node_step=_FACTOR_NODE_STEP,
 ) -> tuple[np.ndarray, float]:
     """Fourier amplitudes Ŵ (K, N/2+1) of the field (prefiltered for the spline) and its σ²."""
     n_lines = n_grid // 2 + 1
     d_omega = 2.0 * math.pi / (n_grid * dx)
     n_positions = len(positions)
-    separations = np.abs(np.subtract.outer(np.asarray(positions), np.asarray(positions)))
-    distinct, inverse = np.unique(np.round(separations, 9), return_inverse=True)
-    inverse = inverse.reshape(separations.shape)
+    if n_positions > 1:
+        spanwise = _SpanwiseFactors(
+            model, sigma, scale, convention, slope, positions, d_omega, n_lines - 1, node_step
+        )
     amplitudes = np.zeros((n_positions, n_lines), dtype=complex)
     variance = 0.0
     line_scale = 0.5 * n_grid * math.sqrt(d_omega)
@@ -480,25 +621,22 @@ def _amplitudes(
         lines = np.arange(start, min(start + _LINES_PER_BLOCK, n_lines - 1))
         omega = lines * d_omega
         auto = psd(model, omega, sigma, scale, component, convention, slope=slope)
-        if n_positions == 1:
-            factors = np.sqrt(auto)[:, None, None]
-        else:
-            cross = lateral_cross_psd(
-                model, omega[:, None], distinct[None, :], sigma, scale, convention, slope=slope
-            )
-            factors = _block_factors(cross[:, inverse])
         normal = rng.standard_normal((lines.size, n_positions, 2))
-        phasors = normal[..., 0] + 1j * normal[..., 1]
         weights = np.full(lines.size, line_scale)
         if start == 0:
             # Constant term: real, variance Φ(0)ΔΩ/2 (the trapezoid end of ∫Φ dΩ).
-            phasors[0] = normal[0, :, 0]
+            normal[0, :, 1] = 0.0
             weights[0] = n_grid * math.sqrt(0.5 * d_omega)
             variance += 0.5 * auto[0] * d_omega
             variance += float(np.sum(auto[1:])) * d_omega
         else:
             variance += float(np.sum(auto)) * d_omega
-        block = np.einsum("mij,mj->mi", factors, phasors) * weights[:, None]
+        if n_positions == 1:
+            phasors = normal[..., 0] + 1j * normal[..., 1]
+            block = np.einsum("mij,mj->mi", np.sqrt(auto)[:, None, None], phasors)
+        else:
+            block = spanwise.times(lines, normal)
+        block *= weights[:, None]
         amplitudes[:, lines] = block.T
     theta = 2.0 * math.pi * np.arange(n_lines) / n_grid
     amplitudes /= _sampled_bspline(theta)[None, :]
