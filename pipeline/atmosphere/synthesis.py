@@ -32,6 +32,21 @@ power law uses the von Kármán coherency), A_n its Cholesky factor. Each strip 
 its auto-spectrum and every pair has the isotropic cross-spectrum. Only the vertical component
 w has a lateral model; u and v fields are 1-D.
 
+The cross-spectra need two modified Bessel functions per line and separation (≈ 0.3 s for the
+70 000 lines of a 600 s TR-89 run), but A_n/√Φ(Ω_n), the Cholesky factor of the coherency
+matrix, depends smoothly on ζ = asinh(ℓΩ) (ℓ the lateral length of
+:func:`pipeline.atmosphere.spectra.lateral_coherency`): it is a function of c² = 1 + sinh²ζ
+and b = cη/ℓ. So A is computed exactly at node lines spaced 0.01 apart in ζ (every line while
+the lines are sparser than that, ≈ 750 nodes for a 600 s run) and in between A_n = √Φ(Ω_n) ×
+a cubic spline in ζ through the nodes' A/√Φ (zero slope at ζ = 0, where the factor is even in
+ζ). The auto-spectra, the variance and the random draws are those of the direct algorithm; the
+largest error of an entry of A/√Φ is ≈ 2e-10 for the TR-89 field and below 4e-8 in every
+regime tested (L from 5 to 1500 m, spans to 30 m, all three models); each line's covariance
+A Aᵀ (positive semi-definite by construction) is within 2.5e-8 of G relative to Φ, and a
+field differs from the directly factored one of the same seed by a few 1e-10 σ
+(``tests/test_atmosphere_fast_paths.py``). Where a node's matrix is not positive definite
+(points a few µm apart), every line is factored directly as before.
+
 Sampling between grid points
 ----------------------------
 :meth:`FrozenTurbulence.sample` evaluates the periodic quintic B-spline that interpolates the
@@ -43,6 +58,11 @@ sinc⁶(Ωdx/2π + k)/B(Ωdx). Power response H²: 1 − 7e-8 at a tenth of the 
 0.99946 at 0.4, 0.9971 at half the grid Nyquist; image power below 2e-6 for Ω ≤ 0.5 π/dx.
 With dx = V·Δt/2 the loss is ≤ 0.3 % at the recorder's Nyquist and < 1e-4 below 25 Hz
 (for Δt = 0.01 s).
+
+Positions evenly stepped by a whole number m of grid steps, x_j = x_0 + m·j·dx to 1e-8 of a
+grid step (a run's stations at every simulation step), share one set of six weights: the spline
+is a 6-tap filter on every m-th coefficient. It differs from weights computed point by point
+only by the rounding of x/dx (≈ 1e-11 grid steps on a 50 km track).
 """
 
 from __future__ import annotations
@@ -75,7 +95,7 @@ if TYPE_CHECKING:
 # cross-spectral matrices. Draws are made in line order, so the field does not depend on it.
 _LINES_PER_BLOCK = 1 << 15
 # Spacing in ζ = asinh(ℓΩ) of the spectral lines where the spanwise factors are computed
-# exactly; cubic spline in ζ between them (module notes: error below 1e-?).
+# exactly; cubic spline in ζ between them (module notes: entry errors below 4e-8).
 _FACTOR_NODE_STEP = 0.01
 # Points per block when evaluating the spline.
 _POINTS_PER_BLOCK = 1 << 14
@@ -187,7 +207,14 @@ def _evaluate_spline_steps(
     else:  # the taps reach across the periodic wrap
         window = np.take(coefficients, np.arange(first, stop), axis=1, mode="wrap")
     taps = sliding_window_view(window, _SPLINE_OFFSETS.size, axis=1)[:, ::step]
-    return taps @ weights
+    out = np.empty((coefficients.shape[0], count))
+    for block in range(0, count, _POINTS_PER_BLOCK):
+        np.matmul(
+            taps[:, block : block + _POINTS_PER_BLOCK],
+            weights,
+            out=out[:, block : block + _POINTS_PER_BLOCK],
+        )
+    return out
 
 
 def _evaluate_spline(coefficients: np.ndarray, grid_position: np.ndarray) -> np.ndarray:
@@ -578,17 +605,17 @@ class _SpanwiseFactors:
         size = self._inverse.shape[0]
         return factors.reshape(omega.size, size, size)
 
-    def times(self, lines: np.ndarray, normal: np.ndarray) -> np.ndarray:
+    def times(self, lines: np.ndarray, normal: np.ndarray, auto: np.ndarray) -> np.ndarray:
         """A(Ω_n) g_n, g = normal[..., 0] + i normal[..., 1], for ascending spectral lines n.
 
-        ``lines`` (m,), ``normal`` (m, K, 2); returns (m, K) complex.
+        ``lines`` (m,), ``normal`` (m, K, 2), ``auto`` Φ(Ω_n) (m,); returns (m, K) complex.
         """
         omega = lines * self._d_omega
         if self._pieces is None:
             phasors = normal[..., 0] + 1j * normal[..., 1]
             return np.einsum("mij,mj->mi", _block_factors(self._cross(omega)), phasors)
         parts = self._interpolated(omega) @ normal
-        parts *= np.sqrt(self._auto(omega))[:, None, None]
+        parts *= np.sqrt(auto)[:, None, None]
         return parts[..., 0] + 1j * parts[..., 1]
 
 
@@ -618,7 +645,8 @@ def _amplitudes(
     line_scale = 0.5 * n_grid * math.sqrt(d_omega)
     # Lines 0 .. N/2-1; the Nyquist line stays empty (a real cosine there is not stationary).
     for start in range(0, n_lines - 1, _LINES_PER_BLOCK):
-        lines = np.arange(start, min(start + _LINES_PER_BLOCK, n_lines - 1))
+        stop = min(start + _LINES_PER_BLOCK, n_lines - 1)
+        lines = np.arange(start, stop)
         omega = lines * d_omega
         auto = psd(model, omega, sigma, scale, component, convention, slope=slope)
         normal = rng.standard_normal((lines.size, n_positions, 2))
@@ -635,9 +663,9 @@ def _amplitudes(
             phasors = normal[..., 0] + 1j * normal[..., 1]
             block = np.einsum("mij,mj->mi", np.sqrt(auto)[:, None, None], phasors)
         else:
-            block = spanwise.times(lines, normal)
+            block = spanwise.times(lines, normal, auto)
         block *= weights[:, None]
-        amplitudes[:, lines] = block.T
+        amplitudes[:, start:stop] = block.T
     theta = 2.0 * math.pi * np.arange(n_lines) / n_grid
     amplitudes /= _sampled_bspline(theta)[None, :]
     return amplitudes, variance
