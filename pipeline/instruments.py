@@ -731,7 +731,9 @@ def _band_limited_values(bins, n_samples: int, start: int, step: int, count: int
     return (2.0 / n) * values.real
 
 
-def _recorded_noise(rng, fine, asd: float, bandwidth_hz: float, lowpass) -> np.ndarray:
+def _recorded_noise(
+    rng, fine, asd: float, bandwidth_hz: float, lowpass, delay_s: float = 0.0
+) -> np.ndarray:
     """The band-limited noise after the analog low-pass, at the recorder instants only: what
     adding :func:`_band_limited_noise` on the fine grid before the low-pass and sampling gives
     (the filter is linear), without the fine grid's noise.
@@ -739,30 +741,324 @@ def _recorded_noise(rng, fine, asd: float, bandwidth_hz: float, lowpass) -> np.n
     The low-pass's output is its periodic steady state (the spectrum times the discrete
     filter's response, evaluated at the instants) plus its start-up transient; over the first
     samples, until the slowest pole has decayed by 10⁻²⁰, the filter is run on the noise itself
-    from the same initial state as :func:`analog_filter`.
+    from the same initial state as :func:`analog_filter`. A channel delay τ is a phase shift of
+    the periodic steady state (exact between fine samples); over the start-up the filtered fine
+    samples are interpolated linearly, and beyond the fine grid's ends the end values are held,
+    as the fine-grid path does.
     """
     from scipy import signal
 
-    n_fine, rate_hz = len(fine.t_s), fine.rate_hz
+    n_fine, rate_hz = fine.n_fine, fine.rate_hz
     spectrum, last = _noise_spectrum(rng, n_fine, rate_hz, asd, bandwidth_hz)
     count = len(fine.record_index)
     step = int(fine.record_index[1]) if count > 1 else 1  # fine samples per recorder sample
-    if lowpass is None:
-        return _band_limited_values(spectrum[1 : last + 1], n_fine, 0, step, count)
-    zeros, poles, gain = signal.bilinear_zpk(*lowpass, fs=rate_hz)
-    sos = signal.zpk2sos(zeros, poles, gain)
+    bins = spectrum[1 : last + 1]
     k = np.arange(1, last + 1)
-    _, response = signal.sosfreqz(sos, worN=2.0 * np.pi * k / n_fine)
-    recorded = _band_limited_values(spectrum[1 : last + 1] * response, n_fine, 0, step, count)
+    if lowpass is not None:
+        zeros, poles, gain = signal.bilinear_zpk(*lowpass, fs=rate_hz)
+        sos = signal.zpk2sos(zeros, poles, gain)
+        _, response = signal.sosfreqz(sos, worN=2.0 * np.pi * k / n_fine)
+        filtered = bins * response
+    else:
+        filtered = bins
+    position = fine.record_index - delay_s * rate_hz  # fine-grid index each sample holds
+    if delay_s == 0.0:
+        recorded = _band_limited_values(filtered, n_fine, 0, step, count)
+    else:
+        shift = np.exp(-2j * np.pi * k * ((delay_s * rate_hz) % n_fine) / n_fine)
+        recorded = _band_limited_values(filtered * shift, n_fine, 0, step, count)
+        for outside, index in ((position < 0.0, 0), (position > n_fine - 1, n_fine - 1)):
+            if np.any(outside):
+                recorded[outside] = _band_limited_values(filtered, n_fine, index, 1, 1)[0]
+    if lowpass is None:
+        return recorded
     slowest = float(np.max(np.abs(poles)))
     settle = n_fine if slowest >= 1.0 else int(math.ceil(math.log(1e-20) / math.log(slowest)))
     settle = min(n_fine, settle + 1)
-    early = fine.record_index < settle
+    early = position <= settle - 1
     if np.any(early):
-        noise = _band_limited_values(spectrum[1 : last + 1], n_fine, 0, 1, settle)
+        noise = _band_limited_values(bins, n_fine, 0, 1, settle)
         started = analog_filter(noise, lowpass, rate_hz)
-        recorded[early] = started[fine.record_index[early]]
+        if delay_s == 0.0:
+            recorded[early] = started[fine.record_index[early]]
+        else:
+            recorded[early] = np.interp(position[early], np.arange(settle), started)
     return recorded
+
+
+# --------------------------------------------------------------------------- exact chains
+
+
+@dataclass(frozen=True)
+class _LinearChain:
+    """An analog chain (sensor × low-pass) in state space, built as a cascade of first- and
+    second-order sections so that its matrices stay well scaled at any order.
+
+    The discrete equivalents are exact for an input that is a cubic polynomial over each step:
+    the state x and the input's basis σʲ/j! together obey a linear ODE whose matrix exponential
+    (Van Loan's augmented-matrix method) gives x(σ) = Φ(σ)·x(0) + Γ(σ)·c, c the interval's
+    polynomial coefficients.
+    """
+
+    a: np.ndarray
+    b: np.ndarray
+    c: np.ndarray
+    d: float
+    zpks: tuple
+
+    @classmethod
+    def of(cls, *zpks) -> _LinearChain | None:
+        """The series connection of analog (zeros, poles [rad/s], gain) systems; None when every
+        one is None (a chain without dynamics)."""
+        from scipy import signal
+
+        zpks = tuple(z for z in zpks if z is not None)
+        if not zpks:
+            return None
+        a, b, c, d = np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.ones((1, 1))
+        for zeros, poles, gain in zpks:
+            for section in _sections(zeros, poles, gain):
+                a2, b2, c2, d2 = signal.zpk2ss(*section)
+                n1, n2 = len(a), len(a2)
+                a = np.block([[a, np.zeros((n1, n2))], [b2 @ c, a2]])
+                b = np.vstack([b, b2 @ d])
+                c = np.hstack([d2 @ c, c2])
+                d = d2 @ d
+        return cls(a, b[:, 0], c[0], float(d[0, 0]), zpks)
+
+    def response(self, frequency_hz) -> np.ndarray:
+        """H(i·2πf) of the whole chain [-]."""
+        response = np.ones(np.shape(frequency_hz), dtype=complex)
+        for zpk in self.zpks:
+            response = response * analog_response(zpk, frequency_hz)
+        return response
+
+    def steady_state(self, value) -> np.ndarray:
+        """States for an input constant at ``value`` forever (DC steady state)."""
+        return -np.linalg.solve(self.a, self.b) * value
+
+    def propagators(self, step_s: float) -> tuple[np.ndarray, np.ndarray]:
+        """Φ (n, n) and Γ (n, 4) over ``step_s`` for the input Σ cₘ σ^(3−m) (PPoly order)."""
+        from scipy import linalg
+
+        n = len(self.a)
+        augmented = np.zeros((n + 4, n + 4))
+        augmented[:n, :n] = self.a
+        augmented[:n, n] = self.b
+        augmented[n : n + 3, n + 1 : n + 4] = np.eye(3)  # v₀' = v₁, v₁' = v₂, v₂' = v₃
+        exponential = linalg.expm(augmented * step_s)
+        # the column of vⱼ answers the input σʲ/j!; PPoly coefficient m multiplies σ^(3−m)
+        factorials = np.array([6.0, 2.0, 1.0, 1.0])
+        return exponential[:n, :n], exponential[:n, n : n + 4][:, ::-1] * factorials
+
+
+def _sections(zeros, poles, gain):
+    """An all-pole analog system as first/second-order (zeros, poles, gain) sections of unit DC
+    gain, the overall gain on the first; a system with zeros stays whole."""
+    zeros, poles = np.asarray(zeros), np.asarray(poles)
+    if len(zeros) or not len(poles):
+        return [(zeros, poles, gain)]
+    upper = sorted((p for p in poles if p.imag > 0.0), key=lambda p: (p.real, p.imag))
+    real = sorted(p.real for p in poles if p.imag == 0.0)
+    groups = [np.array([p, np.conj(p)]) for p in upper] + [np.array([p]) for p in real]
+    if sum(len(g) for g in groups) != len(poles):
+        raise ValueError("poles must come in complex-conjugate pairs")
+    dc_gains = [float(np.real(np.prod(-g))) for g in groups]
+    overall = float(np.real(gain)) / float(np.prod(dc_gains))
+    return [
+        (np.array([]), group, dc * (overall if i == 0 else 1.0))
+        for i, (group, dc) in enumerate(zip(groups, dc_gains, strict=True))
+    ]
+
+
+def _propagate(transition: np.ndarray, x0: np.ndarray, drive: np.ndarray) -> np.ndarray:
+    """States of x_{k+1} = Φ x_k + drive_k, k = 0 … K−1, as (K + 1, n).
+
+    Blocked so that numpy does the work: within blocks of L steps the response from rest runs
+    for all blocks at once, the block starts follow by Φ^L, and each block's free response is
+    added with the powers Φ¹ … Φ^L (about 2L + K/L small matrix products instead of K).
+    """
+    steps, n = drive.shape
+    block = max(1, int(math.sqrt(steps / 2.0)))
+    n_blocks = -(-steps // block)
+    padded = np.zeros((n_blocks * block, n))
+    padded[:steps] = drive
+    padded = padded.reshape(n_blocks, block, n)
+    forced = np.empty_like(padded)
+    state = np.zeros((n_blocks, n))
+    powers = np.empty((block, n, n))
+    power = np.eye(n)
+    for i in range(block):
+        state = state @ transition.T + padded[:, i]
+        forced[:, i] = state
+        power = transition @ power
+        powers[i] = power
+    starts = np.empty((n_blocks, n))
+    start = np.asarray(x0, dtype=float)
+    for j in range(n_blocks):
+        starts[j] = start
+        start = powers[-1] @ start + forced[j, -1]
+    states = np.einsum("inm,bm->bin", powers, starts) + forced
+    return np.vstack([x0[None, :], states.reshape(-1, n)[:steps]])
+
+
+def _locate(t_knots: np.ndarray, t_s: np.ndarray):
+    """Interval index k and time σ since its start [s] of each instant (the last knot itself
+    is interval N−1 at σ = 0)."""
+    step_s = (t_knots[-1] - t_knots[0]) / (len(t_knots) - 1)
+    k = np.floor((t_s - t_knots[0]) / step_s + 1e-9).astype(np.int64)
+    k = np.clip(k, 0, len(t_knots) - 1)
+    return k, t_s - t_knots[k]
+
+
+def _horner(coefficients: np.ndarray, since_s: np.ndarray) -> np.ndarray:
+    value = coefficients[..., 0]
+    for m in range(1, coefficients.shape[-1]):
+        value = value * since_s + coefficients[..., m]
+    return value
+
+
+def _chain_at(chain, t_knots, coefficients, t_s, initial_offset=None) -> np.ndarray:
+    """Output of ``chain`` at the instants ``t_s`` for the piecewise-cubic input of
+    ``coefficients`` (intervals, 4) on ``t_knots``, started in the steady state of the input's
+    first value (plus ``initial_offset`` states): exact to rounding for that input.
+
+    The states are propagated over the truth steps by Φ(h), Γ(h) (the truth is uniform, so one
+    pair serves every step); each instant is then reached from its interval's start with
+    Φ(σ), Γ(σ), one pair per distinct offset σ (one or two on a recorder rate dividing the truth
+    rate).
+    """
+    # the last knot is an interval of its own with a constant (its value) and σ = 0
+    last = np.zeros((1, 4))
+    last[0, 3] = _horner(coefficients[-1], t_knots[-1] - t_knots[-2])
+    padded = np.vstack([coefficients, last])
+    k, since_s = _locate(t_knots, t_s)
+    if chain is None:
+        return _horner(padded[k], since_s)
+    step_s = (t_knots[-1] - t_knots[0]) / (len(t_knots) - 1)
+    transition, forcing = chain.propagators(step_s)
+    x0 = chain.steady_state(coefficients[0, 3])
+    if initial_offset is not None:
+        x0 = x0 + initial_offset
+    states = _propagate(transition, x0, coefficients @ forcing.T)
+    # offsets equal to 1e-9 of a step share their propagators (a time error of ~1e-11 s)
+    fraction = np.round(since_s / step_s, 9)
+    out = np.empty(len(t_s))
+    for value in np.unique(fraction):
+        at = fraction == value
+        if value == 0.0:
+            out[at] = states[k[at]] @ chain.c
+            continue
+        transition_s, forcing_s = chain.propagators(value * step_s)
+        out[at] = states[k[at]] @ (chain.c @ transition_s) + padded[k[at]] @ (chain.c @ forcing_s)
+    if chain.d != 0.0:
+        out += chain.d * _horner(padded[k], since_s)
+    return out
+
+
+def _vibration_at(fine: _ExactTruth, spec: InstrumentSpec, chain, rng, t_s):
+    """The engine vibration through ``chain`` at the instants ``t_s``, computed rather than
+    simulated, and the chain's initial-state offset that carries its start-up transient.
+
+    Each line A·sin(2π·r·∫f dt + φ) (f = rpm/60 linear between truth samples, as the fine-grid
+    path interpolates it, so ∫f dt is exact) leaves a linear chain, to quasi-steady accuracy, as
+    A·|H(r f)|·sin(2π r ∫f dt + φ + ∠H(r f)) at the instantaneous frequency; sampling that at
+    the recorder instants aliases what the low-pass let through. The fine-grid path starts its
+    filters in the steady state of the first input value (the line's sin φ as if constant): the
+    difference between that state and the sinusoid's steady state at t₀ is returned as an
+    initial-state offset, whose free response is the start-up transient.
+    """
+    phases = rng.uniform(0.0, 2.0 * np.pi, size=2)  # drawn as the fine-grid path draws them
+    if not _vibrates(spec):
+        return np.zeros(len(t_s)), None
+    t_knots = fine.t_truth
+    shaft_hz = fine.rpm / 60.0
+    cycles = np.concatenate(([0.0], np.cumsum(0.5 * (shaft_hz[1:] + shaft_hz[:-1]) * np.diff(t_knots))))
+    k, since_s = _locate(t_knots, t_s)
+    nxt = np.minimum(k + 1, len(t_knots) - 1)
+    width_s = np.where(nxt > k, t_knots[nxt] - t_knots[k], 1.0)
+    slope = (shaft_hz[nxt] - shaft_hz[k]) / width_s
+    frequency_hz = shaft_hz[k] + slope * since_s
+    turned = cycles[k] + shaft_hz[k] * since_s + 0.5 * slope * since_s**2
+    blade_ratio = spec.propeller_gear_ratio * spec.propeller_blade_count
+    lines = (
+        (spec.vibration_shaft_amplitude_mps2, 1.0, phases[0]),
+        (spec.vibration_blade_amplitude_mps2, blade_ratio, phases[1]),
+    )
+    out = np.zeros(len(t_s))
+    offset = None if chain is None else np.zeros(len(chain.a))
+    for amplitude, ratio, phase in lines:
+        response = 1.0 if chain is None else chain.response(ratio * frequency_hz)
+        out += amplitude * np.imag(response * np.exp(1j * (2.0 * np.pi * ratio * turned + phase)))
+        if chain is not None:
+            omega = 2.0 * np.pi * ratio * shaft_hz[0]
+            steady = np.linalg.solve(1j * omega * np.eye(len(chain.a)) - chain.a, chain.b)
+            offset += amplitude * (
+                chain.steady_state(np.sin(phase)) - np.imag(steady * np.exp(1j * phase))
+            )
+    return out, offset
+
+
+def _measure_exact(fine: _ExactTruth, spec: InstrumentSpec, seed, sample_rate_hz) -> pd.DataFrame:
+    """The tape without a fine grid: every chain is linear after its input, so each runs as its
+    exact discrete equivalent on the truth's own steps (:func:`_chain_at`), the vibration is
+    computed (:func:`_vibration_at`) and the noise is evaluated at the recorder instants
+    (:func:`_recorded_noise`). The pointwise nonlinear inputs (the boom-tip flow angle's
+    arctan, the gravity tilt's cosines) are evaluated at the truth samples and splined like the
+    other inputs."""
+    if _is_static(spec):
+        return _measure_fine(fine, spec, seed, sample_rate_hz)
+    import pandas as pd
+
+    rng = _stream_generators(seed)
+    nyquist_hz = sample_rate_hz / 2.0
+    lowpass = spec.lowpass_zpk()
+    t_knots = fine.t_truth
+    t_record = fine.t_truth[0] + fine.record_index / fine.rate_hz
+    t_end = fine.t_truth[0] + (fine.n_fine - 1) / fine.rate_hz  # where the fine grid ends
+    vane_tilt = fine.vane_tilt(spec.vane_arm_m)
+
+    accel_input = fine.coefficients("accel_up_true_mps2").copy()
+    if spec.accel_senses_gravity:
+        accel_input += STANDARD_GRAVITY_MPS2 * vane_tilt[1]
+        accel_input[:, 3] -= STANDARD_GRAVITY_MPS2 * vane_tilt[1][0, 3]
+    channels = (
+        ("alpha_vane_rad", (1.0 + spec.vane_upwash_factor) * vane_tilt[0], spec.vane_zpk(),
+         1.0, 0.0, spec.alpha_delay_s, spec.alpha_full_scale_rad, spec.vane_noise_asd_rad_rthz,
+         "vane_noise"),
+        ("q_radps", fine.coefficients("q_true_radps"), spec.gyro_zpk(),
+         1.0 + spec.gyro_scale_factor_error, spec.gyro_bias_radps, spec.q_delay_s,
+         spec.q_full_scale_radps, spec.gyro_noise_asd_radps_rthz, "gyro_noise"),
+        ("accel_up_mps2", accel_input, spec.accel_zpk(),
+         1.0 + spec.accel_scale_factor_error, spec.accel_bias_mps2, spec.accel_delay_s,
+         spec.accel_full_scale_mps2, spec.accel_noise_asd_mps2_rthz, "accel_noise"),
+    )  # fmt: skip
+    recorded = {}
+    for name, coefficients, sensor, gain, bias, delay_s, full_scale, noise_asd, stream in channels:
+        chain = _LinearChain.of(sensor, lowpass)
+        # the sample stamped t holds the signal at t − τ; before and after the record the
+        # installation holds its first and last values, as the fine-grid path does
+        t_s = np.clip(t_record - delay_s, t_knots[0], t_end)
+        offset = None
+        signal_at = 0.0
+        if name == "accel_up_mps2":
+            signal_at, offset = _vibration_at(fine, spec, chain, rng["vibration_phase"], t_s)
+        signal_at = signal_at + _chain_at(chain, t_knots, coefficients, t_s, offset)
+        sampled = gain * signal_at + bias
+        if noise_asd != 0.0:
+            sampled = sampled + _recorded_noise(
+                rng[stream], fine, noise_asd, nyquist_hz, lowpass, delay_s
+            )
+        recorded[name] = _quantise(sampled, spec.quantisation_bits, full_scale)
+    return pd.DataFrame({"t_s": fine.t_truth[0] + np.arange(len(t_record)) / sample_rate_hz,
+                         **recorded})  # fmt: skip
+
+
+def _measure_prepared(fine, spec: InstrumentSpec, seed, sample_rate_hz) -> pd.DataFrame:
+    """:func:`measure` on a truth already prepared by :func:`_prepare_truth` (its path)."""
+    if isinstance(fine, _ExactTruth):
+        return _measure_exact(fine, spec, seed, sample_rate_hz)
+    return _measure_fine(fine, spec, seed, sample_rate_hz)
 
 
 # --------------------------------------------------------------------------- the measurement
@@ -787,14 +1083,72 @@ class _FineTruth:
     rpm: np.ndarray
     evaluated: dict = dataclasses.field(default_factory=dict, compare=False, repr=False)
 
+    @property
+    def n_fine(self) -> int:
+        return len(self.t_s)
+
     def columns(self, grid: str) -> dict:
         if grid not in self.evaluated:
             t_s = self.t_s if grid == "fine" else self.t_s[self.record_index]
-            values = self.spline(t_s)
-            columns = {name: values[:, j] for j, name in enumerate(self.names)}
-            columns["engine_rpm"] = np.interp(t_s, self.t_truth, self.rpm)
-            self.evaluated[grid] = columns
+            self.evaluated[grid] = _spline_columns(self, t_s)
         return self.evaluated[grid]
+
+
+def _spline_columns(truth, t_s: np.ndarray) -> dict:
+    values = truth.spline(t_s)
+    columns = {name: values[:, j] for j, name in enumerate(truth.names)}
+    columns["engine_rpm"] = np.interp(t_s, truth.t_truth, truth.rpm)
+    return columns
+
+
+@dataclass(frozen=True)
+class _ExactTruth:
+    """The truth's cubic spline for the exact discrete chains (:func:`_measure_exact`).
+
+    The fine grid is only a number here: ``n_fine`` samples at ``rate_hz`` are the period on
+    which the noise is drawn, so that this path's noise is the fine-grid path's at that rate, and
+    ``record_index`` names the recorder instants on it (t₀ + index / rate). ``columns('record')``
+    is what a static chain reads (the same values as :class:`_FineTruth`'s). ``vane_tilt`` keeps
+    the splines of the pointwise nonlinear inputs per vane arm, so the error budget's
+    measurements share them.
+    """
+
+    n_fine: int
+    rate_hz: float
+    record_index: np.ndarray
+    spline: object
+    names: tuple
+    t_truth: np.ndarray
+    rpm: np.ndarray
+    samples: np.ndarray
+    evaluated: dict = dataclasses.field(default_factory=dict, compare=False, repr=False)
+
+    def columns(self, grid: str) -> dict:
+        if grid != "record":
+            raise ValueError("the exact path evaluates the truth at the recorder instants only")
+        if grid not in self.evaluated:
+            t_s = self.t_truth[0] + self.record_index / self.rate_hz
+            self.evaluated[grid] = _spline_columns(self, t_s)
+        return self.evaluated[grid]
+
+    def coefficients(self, name: str) -> np.ndarray:
+        """Cubic coefficients of a truth column per truth interval, (intervals, 4), highest
+        power first (scipy's PPoly layout, in time since the interval's start [s])."""
+        return self.spline.c[:, :, self.names.index(name)].T
+
+    def vane_tilt(self, arm_m: float) -> np.ndarray:
+        """Cubic coefficients (2, intervals, 4) of the boom-tip flow angle and of the gravity
+        tilt cos θ cos φ, each evaluated at the truth instants and splined like the others."""
+        key = ("vane_tilt", float(arm_m))
+        if key not in self.evaluated:
+            from scipy import interpolate
+
+            knots = {name: self.samples[:, j] for j, name in enumerate(self.names)}
+            tilt = np.cos(knots["theta_true_rad"]) * np.cos(knots["phi_rad"])
+            stacked = np.column_stack([vane_flow_angle_rad(knots, arm_m), tilt])
+            spline = interpolate.CubicSpline(self.t_truth, stacked, axis=0)
+            self.evaluated[key] = np.transpose(spline.c, (2, 1, 0))
+        return self.evaluated[key]
 
 
 def _truth_rate_hz(t_s: np.ndarray, name: str) -> float:
@@ -814,10 +1168,18 @@ def _default_internal_rate_hz(sample_rate_hz: float, max_line_hz: float) -> floa
     return sample_rate_hz * math.ceil(wanted / sample_rate_hz - 1e-9)
 
 
-def _fine_truth(truth, sample_rate_hz, spec, internal_rate_hz) -> _FineTruth:
+#: How :func:`measure` computes the analog chains: exact discrete equivalents at the truth
+#: instants (the default), or the bilinear simulation on the fine grid (the reference).
+ANALOG_PATHS = ("exact", "fine_grid")
+
+
+def _prepare_truth(truth, sample_rate_hz, spec, internal_rate_hz, analog="exact"):
+    """The checked truth, its spline and the (fine or numeric) grid of one measurement path."""
     import pandas as pd
     from scipy import interpolate
 
+    if analog not in ANALOG_PATHS:
+        raise ValueError(f"analog must be one of {list(ANALOG_PATHS)}, got {analog!r}")
     if not isinstance(truth, pd.DataFrame):
         raise ValueError("truth must be a pandas DataFrame")
     missing = [c for c in TRUTH_COLUMNS if c not in truth.columns]
@@ -848,7 +1210,6 @@ def _fine_truth(truth, sample_rate_hz, spec, internal_rate_hz) -> _FineTruth:
         )
     duration_s = t_truth[-1] - t_truth[0]
     n_fine = int(math.floor(duration_s * internal_rate_hz + 1e-6)) + 1
-    t_fine = t_truth[0] + np.arange(n_fine) / internal_rate_hz
     n_record = int(math.floor(duration_s * sample_rate_hz + 1e-6)) + 1
     record_index = np.arange(n_record) * int(round(ratio))
     names = [c for c in TRUTH_COLUMNS if c not in ("t_s", "engine_rpm")]
@@ -856,9 +1217,19 @@ def _fine_truth(truth, sample_rate_hz, spec, internal_rate_hz) -> _FineTruth:
     if not np.all(np.isfinite(stacked)) or not np.all(np.isfinite(rpm)):
         raise ValueError("truth holds non-finite values")
     spline = interpolate.CubicSpline(t_truth, stacked, axis=0)
+    if analog == "exact":
+        return _ExactTruth(
+            n_fine, float(internal_rate_hz), record_index, spline, tuple(names), t_truth, rpm,
+            stacked,
+        )
+    t_fine = t_truth[0] + np.arange(n_fine) / internal_rate_hz
     return _FineTruth(
         t_fine, float(internal_rate_hz), record_index, spline, tuple(names), t_truth, rpm
     )
+
+
+def _fine_truth(truth, sample_rate_hz, spec, internal_rate_hz) -> _FineTruth:
+    return _prepare_truth(truth, sample_rate_hz, spec, internal_rate_hz, "fine_grid")
 
 
 #: Truth columns :func:`vane_flow_angle_rad` reads.
@@ -983,7 +1354,7 @@ def _measure_fine(fine: _FineTruth, spec: InstrumentSpec, seed, sample_rate_hz) 
         recorded[name] = _quantise(sampled, spec.quantisation_bits, full_scale)
     import pandas as pd
 
-    t_record = fine.t_s[0] + np.arange(len(fine.record_index)) / sample_rate_hz
+    t_record = fine.t_truth[0] + np.arange(len(fine.record_index)) / sample_rate_hz
     return pd.DataFrame({"t_s": t_record, **recorded})
 
 
@@ -994,6 +1365,7 @@ def measure(
     seed,
     *,
     internal_rate_hz: float | None = None,
+    analog: Literal["exact", "fine_grid"] = "exact",
 ) -> pd.DataFrame:
     """Record the TR-89 tape channels from the flight stage's truth.
 
@@ -1011,8 +1383,15 @@ def measure(
         each noise source has its own stream (switching one on or off leaves the others' draws
         unchanged).
     internal_rate_hz : float or None
-        Rate of the analog simulation, an integer multiple of ``sample_rate_hz``; None picks the
-        smallest multiple ≥ max(4 kHz, 20 × the blade-passing frequency) [Hz].
+        Rate of the fine grid, an integer multiple of ``sample_rate_hz``; None picks the
+        smallest multiple ≥ max(4 kHz, 20 × the blade-passing frequency). ``analog='fine_grid'``
+        simulates the analog chains on it; both paths draw the noise on its period, so the two
+        record the same noise [Hz].
+    analog : {'exact', 'fine_grid'}
+        'exact' (default): every linear chain as its exact discrete equivalent on the truth's
+        own steps, the vibration computed, the noise at the recorder instants (see
+        ``docs/instruments.md``). 'fine_grid': the independent reference, the analog chains
+        simulated on the fine grid by the bilinear transform [-].
 
     Returns
     -------
@@ -1023,5 +1402,5 @@ def measure(
     """
     if not isinstance(spec, InstrumentSpec):
         raise ValueError("spec must be an InstrumentSpec (see preset() and InstrumentsConfig)")
-    fine = _fine_truth(truth, sample_rate_hz, spec, internal_rate_hz)
-    return _measure_fine(fine, spec, seed, sample_rate_hz)
+    prepared = _prepare_truth(truth, sample_rate_hz, spec, internal_rate_hz, analog)
+    return _measure_prepared(prepared, spec, seed, sample_rate_hz)

@@ -38,8 +38,8 @@ from pipeline.instruments import (
     TR89,
     HighpassSpec,
     InstrumentSpec,
-    _fine_truth,
-    _measure_fine,
+    _measure_prepared,
+    _prepare_truth,
     _truth_rate_hz,
     analog_response,
 )
@@ -1002,6 +1002,7 @@ def error_budget(
     evaluate_from_s: float | None = None,
     correction: str = "auto",
     measured: pd.DataFrame | None = None,
+    analog: str = "exact",
 ) -> ErrorBudget:
     """Reconstructed vs true vane gust: linear distortion and residual, and every effect's part.
 
@@ -1037,7 +1038,7 @@ def error_budget(
     effects : bool
         Also run every effect of ``spec`` alone and every effect removed alone [-].
     internal_rate_hz : float or None
-        Analog-simulation rate passed to the measurement [Hz].
+        Fine-grid rate passed to the measurement [Hz].
     evaluate_from_s : float or None
         Compare only recorder samples at or after this time [s] (the pipeline passes 0 so that a
         settling flight and the filters' start-up are left out); None: the whole record.
@@ -1045,8 +1046,11 @@ def error_budget(
         Linear-distortion handling of the reconstruction (:func:`resolve_correction`) [-].
     measured : pandas.DataFrame or None
         The tape channels the run already recorded, ``measure(truth, spec, sample_rate_hz, seed,
-        internal_rate_hz=internal_rate_hz)``: the budget then does not measure ``spec`` again
-        (the result is bit-identical). None: measured here.
+        internal_rate_hz=internal_rate_hz, analog=analog)``: the budget then does not measure
+        ``spec`` again (the result is bit-identical). None: measured here.
+    analog : {'exact', 'fine_grid'}
+        How every measurement of the budget computes the analog chains
+        (:func:`pipeline.instruments.measure`); the run's own tape must come from the same [-].
 
     Returns
     -------
@@ -1064,7 +1068,7 @@ def error_budget(
         )
     if not isinstance(effects, bool):
         raise ValueError(f"effects must be True or False, got {effects!r}")
-    fine = _fine_truth(truth, sample_rate_hz, spec, internal_rate_hz)
+    fine = _prepare_truth(truth, sample_rate_hz, spec, internal_rate_hz, analog)
     n_record = len(fine.record_index)
     if nperseg is None:
         nperseg = min(n_record, int(round(5.0 * sample_rate_hz)))
@@ -1085,7 +1089,7 @@ def error_budget(
 
     def run(run_spec, run_correction=correction):
         if run_spec not in tapes:
-            tapes[run_spec] = _measure_fine(fine, run_spec, seed, sample_rate_hz)
+            tapes[run_spec] = _measure_prepared(fine, run_spec, seed, sample_rate_hz)
         tape = tapes[run_spec]
         estimate = _reconstruct_with(tape, tas_mps, run_spec, method, highpass, run_correction)
         return tape, estimate[keep]
