@@ -682,21 +682,24 @@ def _stream_generators(seed) -> dict[str, np.random.Generator]:
 
 
 def _noise_spectrum(rng, n_samples: int, rate_hz: float, asd: float, bandwidth_hz: float):
-    # White (one-sided density asd²) from 0 to bandwidth_hz, nothing above: drawn in the frequency
-    # domain so the recorded noise does not depend on the internal simulation rate. Returns the
-    # rfft bins of the fine-grid noise and the last non-zero bin (bins 1 … last are non-zero).
-    n_bins = n_samples // 2 + 1
-    draws = rng.standard_normal((2, n_bins))
-    frequency_hz = np.arange(n_bins) * rate_hz / n_samples
-    spectrum = (draws[0] + 1j * draws[1]) * asd * np.sqrt(n_samples * rate_hz / 4.0)
-    spectrum[(frequency_hz == 0.0) | (frequency_hz > bandwidth_hz)] = 0.0
-    return spectrum, int(np.count_nonzero(frequency_hz <= bandwidth_hz)) - 1
+    # White (one-sided density asd²) from 0 to bandwidth_hz, nothing above, drawn in the
+    # frequency domain: the rfft bins 1 … last (0 < f ≤ bandwidth_hz) of the fine-grid noise,
+    # and last. Only those bins are drawn, so the realisation depends on the grid only through
+    # its period (n_samples / rate_hz, the record's length) and not on the internal rate.
+    last = min(n_samples // 2, int(math.floor(bandwidth_hz * n_samples / rate_hz)) + 1)
+    while last > 0 and last * rate_hz / n_samples > bandwidth_hz:
+        last -= 1
+    draws = rng.standard_normal((2, last))
+    bins = (draws[0] + 1j * draws[1]) * (asd * np.sqrt(n_samples * rate_hz / 4.0))
+    return bins, last
 
 
 def _band_limited_noise(rng, n_samples: int, rate_hz: float, asd: float, bandwidth_hz: float):
     if asd == 0.0:  # each source has its own stream: not drawing changes no other source
         return np.zeros(n_samples)
-    spectrum, _ = _noise_spectrum(rng, n_samples, rate_hz, asd, bandwidth_hz)
+    bins, last = _noise_spectrum(rng, n_samples, rate_hz, asd, bandwidth_hz)
+    spectrum = np.zeros(n_samples // 2 + 1, dtype=complex)
+    spectrum[1 : last + 1] = bins
     return np.fft.irfft(spectrum, n_samples)
 
 
@@ -749,10 +752,9 @@ def _recorded_noise(
     from scipy import signal
 
     n_fine, rate_hz = fine.n_fine, fine.rate_hz
-    spectrum, last = _noise_spectrum(rng, n_fine, rate_hz, asd, bandwidth_hz)
+    bins, last = _noise_spectrum(rng, n_fine, rate_hz, asd, bandwidth_hz)
     count = len(fine.record_index)
     step = int(fine.record_index[1]) if count > 1 else 1  # fine samples per recorder sample
-    bins = spectrum[1 : last + 1]
     k = np.arange(1, last + 1)
     if lowpass is not None:
         zeros, poles, gain = signal.bilinear_zpk(*lowpass, fs=rate_hz)
@@ -826,12 +828,19 @@ class _LinearChain:
                 d = d2 @ d
         return cls(a, b[:, 0], c[0], float(d[0, 0]), zpks)
 
-    def response(self, frequency_hz) -> np.ndarray:
-        """H(i·2πf) of the whole chain [-]."""
-        response = np.ones(np.shape(frequency_hz), dtype=complex)
+    def response(self, frequency_hz) -> tuple[np.ndarray, np.ndarray]:
+        """H(s) and d²H/ds² of the whole chain at s = i·2πf [-, s²]."""
+        s = 2j * np.pi * np.asarray(frequency_hz, dtype=float)
+        response = np.ones(s.shape, dtype=complex)
+        first = np.zeros(s.shape, dtype=complex)  # H'/H = Σ 1/(s − z) − Σ 1/(s − p)
+        second = np.zeros(s.shape, dtype=complex)  # Σ −1/(s − z)² + Σ 1/(s − p)²
         for zpk in self.zpks:
+            zeros, poles, _ = zpk
             response = response * analog_response(zpk, frequency_hz)
-        return response
+            for root, sign in [(z, 1.0) for z in zeros] + [(p, -1.0) for p in poles]:
+                first += sign / (s - root)
+                second -= sign / (s - root) ** 2
+        return response, response * (first**2 + second)
 
     def steady_state(self, value) -> np.ndarray:
         """States for an input constant at ``value`` forever (DC steady state)."""
@@ -849,7 +858,8 @@ class _LinearChain:
         exponential = linalg.expm(augmented * step_s)
         # the column of vⱼ answers the input σʲ/j!; PPoly coefficient m multiplies σ^(3−m)
         factorials = np.array([6.0, 2.0, 1.0, 1.0])
-        return exponential[:n, :n], exponential[:n, n : n + 4][:, ::-1] * factorials
+        forcing = exponential[:n, n : n + 4][:, ::-1] * factorials
+        return np.ascontiguousarray(exponential[:n, :n]), np.ascontiguousarray(forcing)
 
 
 def _sections(zeros, poles, gain):
@@ -883,23 +893,26 @@ def _propagate(transition: np.ndarray, x0: np.ndarray, drive: np.ndarray) -> np.
     n_blocks = -(-steps // block)
     padded = np.zeros((n_blocks * block, n))
     padded[:steps] = drive
-    padded = padded.reshape(n_blocks, block, n)
+    # (step in block, block, state): each step of the loop below is one contiguous slab
+    padded = np.ascontiguousarray(padded.reshape(n_blocks, block, n).transpose(1, 0, 2))
     forced = np.empty_like(padded)
     state = np.zeros((n_blocks, n))
     powers = np.empty((block, n, n))
     power = np.eye(n)
+    transposed = np.ascontiguousarray(transition.T)
     for i in range(block):
-        state = state @ transition.T + padded[:, i]
-        forced[:, i] = state
+        state = state @ transposed
+        state += padded[i]
+        forced[i] = state
         power = transition @ power
         powers[i] = power
     starts = np.empty((n_blocks, n))
     start = np.asarray(x0, dtype=float)
     for j in range(n_blocks):
         starts[j] = start
-        start = powers[-1] @ start + forced[j, -1]
-    states = np.einsum("inm,bm->bin", powers, starts) + forced
-    return np.vstack([x0[None, :], states.reshape(-1, n)[:steps]])
+        start = powers[-1] @ start + forced[-1, j]
+    states = np.matmul(starts[None], powers.transpose(0, 2, 1)) + forced
+    return np.vstack([x0[None, :], states.transpose(1, 0, 2).reshape(-1, n)[:steps]])
 
 
 def _locate(t_knots: np.ndarray, t_s: np.ndarray):
@@ -960,10 +973,12 @@ def _vibration_at(fine: _ExactTruth, spec: InstrumentSpec, chain, rng, t_s):
     """The engine vibration through ``chain`` at the instants ``t_s``, computed rather than
     simulated, and the chain's initial-state offset that carries its start-up transient.
 
-    Each line A·sin(2π·r·∫f dt + φ) (f = rpm/60 linear between truth samples, as the fine-grid
-    path interpolates it, so ∫f dt is exact) leaves a linear chain, to quasi-steady accuracy, as
-    A·|H(r f)|·sin(2π r ∫f dt + φ + ∠H(r f)) at the instantaneous frequency; sampling that at
-    the recorder instants aliases what the low-pass let through. The fine-grid path starts its
+    Each line A·sin(θ + φ), θ = 2π·r·∫f dt (f = rpm/60 linear between truth samples, as the
+    fine-grid path interpolates it, so ∫f dt is exact) leaves a linear chain, to quasi-steady
+    accuracy, as A·|H(r f)|·sin(θ + φ + ∠H(r f)) at the instantaneous frequency; the frequency's
+    rate of change ω̇ adds the first correction, A·Im(e^{i(θ+φ)}·(i ω̇/2)·d²H/ds²) (θ(t − τ)
+    expanded to second order under the impulse response). Sampling that at the recorder
+    instants aliases what the low-pass let through. The fine-grid path starts its
     filters in the steady state of the first input value (the line's sin φ as if constant): the
     difference between that state and the sinusoid's steady state at t₀ is returned as an
     initial-state offset, whose free response is the start-up transient.
@@ -973,7 +988,8 @@ def _vibration_at(fine: _ExactTruth, spec: InstrumentSpec, chain, rng, t_s):
         return np.zeros(len(t_s)), None
     t_knots = fine.t_truth
     shaft_hz = fine.rpm / 60.0
-    cycles = np.concatenate(([0.0], np.cumsum(0.5 * (shaft_hz[1:] + shaft_hz[:-1]) * np.diff(t_knots))))
+    cycles = np.cumsum(0.5 * (shaft_hz[1:] + shaft_hz[:-1]) * np.diff(t_knots))
+    cycles = np.concatenate(([0.0], cycles))
     k, since_s = _locate(t_knots, t_s)
     nxt = np.minimum(k + 1, len(t_knots) - 1)
     width_s = np.where(nxt > k, t_knots[nxt] - t_knots[k], 1.0)
@@ -987,12 +1003,20 @@ def _vibration_at(fine: _ExactTruth, spec: InstrumentSpec, chain, rng, t_s):
     )
     out = np.zeros(len(t_s))
     offset = None if chain is None else np.zeros(len(chain.a))
+    slope_at_start = (shaft_hz[1] - shaft_hz[0]) / (t_knots[1] - t_knots[0])
     for amplitude, ratio, phase in lines:
-        response = 1.0 if chain is None else chain.response(ratio * frequency_hz)
+        response = 1.0
+        if chain is not None:
+            response, curvature = chain.response(ratio * frequency_hz)
+            response = response + 0.5j * (2.0 * np.pi * ratio * slope) * curvature
         out += amplitude * np.imag(response * np.exp(1j * (2.0 * np.pi * ratio * turned + phase)))
         if chain is not None:
-            omega = 2.0 * np.pi * ratio * shaft_hz[0]
-            steady = np.linalg.solve(1j * omega * np.eye(len(chain.a)) - chain.a, chain.b)
+            # the states' own response (sI − A)⁻¹B at t₀, with the same chirp correction
+            # (iω̇/2)·d²/ds² (sI − A)⁻¹B = iω̇·(sI − A)⁻³B
+            resolvent = 2j * np.pi * ratio * shaft_hz[0] * np.eye(len(chain.a)) - chain.a
+            steady = np.linalg.solve(resolvent, chain.b)
+            chirp = np.linalg.solve(resolvent, np.linalg.solve(resolvent, steady))
+            steady = steady + 1j * (2.0 * np.pi * ratio * slope_at_start) * chirp
             offset += amplitude * (
                 chain.steady_state(np.sin(phase)) - np.imag(steady * np.exp(1j * phase))
             )
@@ -1134,7 +1158,7 @@ class _ExactTruth:
     def coefficients(self, name: str) -> np.ndarray:
         """Cubic coefficients of a truth column per truth interval, (intervals, 4), highest
         power first (scipy's PPoly layout, in time since the interval's start [s])."""
-        return self.spline.c[:, :, self.names.index(name)].T
+        return np.ascontiguousarray(self.spline.c[:, :, self.names.index(name)].T)
 
     def vane_tilt(self, arm_m: float) -> np.ndarray:
         """Cubic coefficients (2, intervals, 4) of the boom-tip flow angle and of the gravity
@@ -1147,7 +1171,7 @@ class _ExactTruth:
             tilt = np.cos(knots["theta_true_rad"]) * np.cos(knots["phi_rad"])
             stacked = np.column_stack([vane_flow_angle_rad(knots, arm_m), tilt])
             spline = interpolate.CubicSpline(self.t_truth, stacked, axis=0)
-            self.evaluated[key] = np.transpose(spline.c, (2, 1, 0))
+            self.evaluated[key] = np.ascontiguousarray(np.transpose(spline.c, (2, 1, 0)))
         return self.evaluated[key]
 
 
@@ -1219,9 +1243,8 @@ def _prepare_truth(truth, sample_rate_hz, spec, internal_rate_hz, analog="exact"
     spline = interpolate.CubicSpline(t_truth, stacked, axis=0)
     if analog == "exact":
         return _ExactTruth(
-            n_fine, float(internal_rate_hz), record_index, spline, tuple(names), t_truth, rpm,
-            stacked,
-        )
+            n_fine, float(internal_rate_hz), record_index, spline, tuple(names), t_truth, rpm, stacked
+        )  # fmt: skip
     t_fine = t_truth[0] + np.arange(n_fine) / internal_rate_hz
     return _FineTruth(
         t_fine, float(internal_rate_hz), record_index, spline, tuple(names), t_truth, rpm

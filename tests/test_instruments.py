@@ -120,12 +120,13 @@ def test_gravity_projection_scale_and_bias_are_exact(truth):
         ("bessel", "q_radps", BESSEL.lowpass_zpk),
     ],
 )
-def test_analog_dynamics_match_the_analytic_response(truth, effect, column, zpk):
+@pytest.mark.parametrize("analog", instruments.ANALOG_PATHS)
+def test_analog_dynamics_match_the_analytic_response(truth, effect, column, zpk, analog):
     # record at the truth rate (200 Hz) so no aliasing blurs the transfer estimate
     fs_hz = 200.0
     plain = measure(truth, IDEAL, fs_hz, 0)[column].to_numpy()
     spec = IDEAL.with_effects(on=["lowpass"], source=BESSEL) if effect == "bessel" else only(effect)
-    shaped = measure(truth, spec, fs_hz, 0)[column].to_numpy()
+    shaped = measure(truth, spec, fs_hz, 0, analog=analog)[column].to_numpy()
     f_hz, cross = signal.csd(plain, shaped, fs=fs_hz, nperseg=2000)
     _, auto = signal.welch(plain, fs=fs_hz, nperseg=2000)
     band = (f_hz >= 0.5) & (f_hz <= 40.0)
@@ -134,8 +135,8 @@ def test_analog_dynamics_match_the_analytic_response(truth, effect, column, zpk)
     zeros, poles, gain = zpk()
     s = 2j * np.pi * f_hz[band]
     analytic = gain * np.prod(s[:, None] - zeros, axis=1) / np.prod(s[:, None] - poles, axis=1)
-    # noise-free linear system: only the 4 kHz bilinear warping and the cubic interpolation of
-    # the 200 Hz truth separate the two (< 1 % and < 0.01 rad here)
+    # noise-free linear system: only the cubic interpolation of the 200 Hz truth (and on the
+    # fine-grid path the 4 kHz bilinear warping) separate the two (< 1 % and < 0.01 rad here)
     np.testing.assert_allclose(np.abs(estimate), np.abs(analytic), rtol=0.01)
     np.testing.assert_allclose(np.angle(estimate / analytic), 0.0, atol=0.01)
 
@@ -190,7 +191,13 @@ def _line_amplitudes(record: np.ndarray, frequencies_hz, fs_hz: float) -> np.nda
     return np.hypot(coefficients[0::2], coefficients[1::2])
 
 
-def test_lowpass_removes_the_engine_vibration_lines(truth):
+@pytest.mark.parametrize(
+    ("analog", "rtol"),
+    # exact: the lines are computed through the analog |H| itself, so only rounding is left;
+    # fine grid: the bilinear warping at the internal rate (≈ 2 % at 103 Hz) plus fit error
+    [("exact", 1e-9), ("fine_grid", 0.03)],
+)
+def test_lowpass_removes_the_engine_vibration_lines(truth, analog, rtol):
     shaft_hz, blade_hz = TR89.vibration_frequencies_hz(2750.0)
     assert shaft_hz == pytest.approx(45.833, abs=1e-3)
     # the model's propeller turns 0.75 times the engine (gearratio 4/3) with three blades
@@ -200,9 +207,9 @@ def test_lowpass_removes_the_engine_vibration_lines(truth):
     assert aliases_hz[1] == pytest.approx(3.125, abs=1e-9)
 
     def vibration_only(spec):
-        shaken = measure(truth, spec, FS_HZ, 0)["accel_up_mps2"].to_numpy()
-        still = measure(truth, spec.with_effects(off=["vibration"]), FS_HZ, 0)["accel_up_mps2"]
-        return (shaken - still.to_numpy())[100:]  # skip the first second (filter start)
+        shaken = measure(truth, spec, FS_HZ, 0, analog=analog)["accel_up_mps2"].to_numpy()
+        still = measure(truth, spec.with_effects(off=["vibration"]), FS_HZ, 0, analog=analog)
+        return (shaken - still["accel_up_mps2"].to_numpy())[100:]  # skip the filter start
 
     open_path = vibration_only(only("vibration"))
     filtered = vibration_only(only("vibration").with_effects(on=["lowpass"]))
@@ -216,10 +223,10 @@ def test_lowpass_removes_the_engine_vibration_lines(truth):
     # independent analytic |H|² of the 4th-order 20 Hz Butterworth: 1/(1 + (f/fc)^8)
     attenuation = 1.0 / (1.0 + (np.array([shaft_hz, blade_hz]) / TR89.lowpass_corner_hz) ** 8)
     measured_power_ratio = (filtered_amplitudes / open_amplitudes) ** 2
-    # 3 %: bilinear warping at the internal rate (≈ 2 % at 103 Hz) plus fit error
-    np.testing.assert_allclose(measured_power_ratio, attenuation, rtol=0.03)
+    np.testing.assert_allclose(measured_power_ratio, attenuation, rtol=rtol)
     assert 10 * np.log10(measured_power_ratio[1]) < -50.0
-    # and the recorded vibration power is all in those two aliased lines
+    # and the recorded vibration power is all in those two aliased lines (to 3 %: the 59 s
+    # record holds no whole number of beats of the two lines, measured 5e-4 exact)
     assert np.mean(filtered**2) == pytest.approx(
         0.5 * np.sum(amplitudes**2 * attenuation), rel=0.03
     )

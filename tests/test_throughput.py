@@ -2,7 +2,8 @@
 
 The instruments read a static chain at the recorder instants only, the error budget reuses the
 run's tape and measures each spec once: every result here must be bit-identical to the full
-computation it replaces.
+computation it replaces. (The exact discrete chains, which change numbers by the fine grid's own
+discretisation error, are compared with it in tests/test_instruments_exact.py.)
 """
 
 from __future__ import annotations
@@ -54,9 +55,13 @@ def test_a_static_chain_read_at_the_instants_equals_the_fine_grid(truth, name, m
     spec = STATIC_SPECS[name]
     assert instruments._is_static(spec)
     quick = measure(truth, spec, FS_HZ, seed=3)
-    monkeypatch.setattr(instruments, "_is_static", lambda spec: False)  # the fine-grid path
-    full = measure(truth, spec, FS_HZ, seed=3)
-    pd.testing.assert_frame_equal(quick, full, check_exact=True)
+    assert quick.equals(measure(truth, spec, FS_HZ, seed=3, analog="fine_grid"))
+    monkeypatch.setattr(instruments, "_is_static", lambda spec: False)
+    # the fine-grid simulation, and the exact chains (here without dynamics: the splined
+    # inputs read at the instants, which are truth samples)
+    for analog in instruments.ANALOG_PATHS:
+        full = measure(truth, spec, FS_HZ, seed=3, analog=analog)
+        pd.testing.assert_frame_equal(quick, full, check_exact=True)
 
 
 @pytest.mark.parametrize(
@@ -136,22 +141,30 @@ def test_recorded_noise_equals_the_fine_grid_noise_through_the_lowpass(n_fine, l
 
 def test_band_limited_values_at_any_progression_match_the_inverse_fft():
     n = 10_007  # prime
-    spectrum, last = instruments._noise_spectrum(np.random.default_rng(2), n, 4000.0, 1.0, 300.0)
+    bins, last = instruments._noise_spectrum(np.random.default_rng(2), n, 4000.0, 1.0, 300.0)
+    assert last == 750  # 300 Hz × 10 007 / 4000 Hz = 750.5: bins 1 … 750
+    spectrum = np.zeros(n // 2 + 1, dtype=complex)
+    spectrum[1 : last + 1] = bins
     full = np.fft.irfft(spectrum, n)
-    values = instruments._band_limited_values(spectrum[1 : last + 1], n, 123, 7, 1200)
+    values = instruments._band_limited_values(bins, n, 123, 7, 1200)
     np.testing.assert_allclose(values, full[123 + 7 * np.arange(1200)], atol=1e-13 * np.std(full))
 
 
-def test_measure_with_the_noise_apart_equals_the_fine_grid_path(truth):
-    # a delay of 1e-12 s sends every channel through the fine-grid noise path (the old
-    # algorithm); it moves the signal by ~1e-10 of its rms, far below the noise (~1e-3 of it)
+@pytest.mark.parametrize("analog", instruments.ANALOG_PATHS)
+def test_measure_with_the_noise_apart_equals_the_fine_grid_path(truth, analog):
+    # on the fine-grid path a delay of 1e-12 s sends every channel through the fine-grid noise
+    # (the old algorithm); on the exact path it is the noise's phase shift. It moves the signal
+    # by ~1e-10 of its rms, far below the noise (~1e-3 of it)
     spec = dataclasses.replace(TR89, quantisation_bits=None)
-    apart = measure(truth, spec, FS_HZ, seed=4)
+    apart = measure(truth, spec, FS_HZ, seed=4, analog=analog)
     delays = dict(alpha_delay_s=1e-12, q_delay_s=1e-12, accel_delay_s=1e-12)
-    fine_grid = measure(truth, dataclasses.replace(spec, **delays), FS_HZ, seed=4)
-    without_noise = measure(
-        truth, spec.with_effects(off=["vane_noise", "gyro_noise", "accel_noise"]), FS_HZ, seed=4
+    fine_grid = measure(
+        truth, dataclasses.replace(spec, **delays), FS_HZ, seed=4, analog=analog
     )
+    without_noise = measure(
+        truth, spec.with_effects(off=["vane_noise", "gyro_noise", "accel_noise"]), FS_HZ, seed=4,
+        analog=analog,
+    )  # fmt: skip
     for column in ("alpha_vane_rad", "q_radps", "accel_up_mps2"):
         noise_rms = np.std(apart[column] - without_noise[column])
         assert noise_rms > 0.0
