@@ -5,21 +5,33 @@ TR-89 never saw the gust. It saw the angle of a potentiometer vane at the tip of
 engine vibration and written to magnetic tape. This module turns the flight stage's truth into
 those tape channels, sampled at the recorder rate:
 
-    truth (any uniform rate ≥ recorder)
-      └─ cubic interpolation to a fine internal grid (default ≥ 4 kHz, a multiple of the recorder)
-           ├─ vane:  local flow angle at the boom tip × (1 + upwash) → 2nd-order vane → + noise
-           ├─ gyro:  q → 2nd-order gyro → scale factor, bias, noise
-           └─ accel: specific-force increment + engine vibration → 2nd-order accel → scale, bias,
-                     noise
-           └─ anti-vibration low-pass (analog, simulated on the fine grid) → sample (per-channel
-              delay) → quantise
+    truth (any uniform rate ≥ recorder), cubic spline between its samples
+      ├─ vane:  local flow angle at the boom tip × (1 + upwash) → 2nd-order vane → + noise
+      ├─ gyro:  q → 2nd-order gyro → scale factor, bias, noise
+      └─ accel: specific-force increment + engine vibration → 2nd-order accel → scale, bias,
+                noise
+      └─ anti-vibration low-pass (analog) → sample (per-channel delay) → quantise
 
-The analog parts run on the fine grid (bilinear discretisation of the analog prototypes; at
-4 kHz the frequency warping at 100 Hz is 0.2 %), so a vibration line above the recorder's Nyquist
-frequency is attenuated by the low-pass first and aliases only by what leaks through. The high-pass
-of TR-89 Fig. 3 sat after the analog computer, before A-D; it is part of the reconstruction
-(:mod:`pipeline.reconstruct`) and lives in the spec only so presets set it (see
-``docs/instruments.md``).
+Two implementations of the analog parts (``measure(..., analog=...)``):
+
+- ``'exact'`` (default): every chain is linear after its input, so each runs as its exact
+  discrete equivalent on the truth's own steps, for the input the cubic spline makes between
+  samples (matrix exponential of the chain augmented with the cubic's basis), and is read at the
+  recorder instants, a channel delay included, without a fine grid. The pointwise nonlinear
+  inputs (the flow angle's arctan, the gravity tilt's cosines) are evaluated at the truth samples
+  and splined. The engine vibration is computed, not simulated: each line leaves the chain as
+  |H| and ∠H at its instantaneous frequency (plus the first chirp correction), sampled at the
+  instants, where it aliases; the filters' start-up is an initial state. The noise is evaluated
+  at the instants only.
+- ``'fine_grid'``: the reference, independent of it: the truth interpolated to a fine grid
+  (default ≥ 4 kHz, a multiple of the recorder), the analog prototypes discretised there by the
+  bilinear transform (warping ≈ (πf/F)²/3: 0.2 % at 100 Hz) and sampled. The two agree to that
+  warping (``tests/test_instruments_exact.py``).
+
+Either way a vibration line above the recorder's Nyquist frequency is attenuated by the low-pass
+first and aliases only by what leaks through. The high-pass of TR-89 Fig. 3 sat after the analog
+computer, before A-D; it is part of the reconstruction (:mod:`pipeline.reconstruct`) and lives
+in the spec only so presets set it (see ``docs/instruments.md``).
 
 Sign conventions: body axes (z down, q nose-up positive, α nose-up positive); gust and
 ``accel_up_mps2`` positive up.
