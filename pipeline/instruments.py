@@ -42,7 +42,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Literal
+from typing import TYPE_CHECKING, Literal, NamedTuple
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
@@ -717,18 +717,19 @@ def _band_limited_noise(rng, n_samples: int, rate_hz: float, asd: float, bandwid
 
 def _band_limited_values(bins, n_samples: int, start: int, step: int, count: int) -> np.ndarray:
     """``irfft(spectrum, n_samples)[start + step·j]`` for ``j < count``, where ``bins`` holds
-    the spectrum's bins 1, 2, … and every other bin (DC, Nyquist, above) is zero.
+    the spectrum's bins 1, 2, … (along the last axis; leading axes are separate spectra) and
+    every other bin (DC, Nyquist, above) is zero.
 
     The fine grid's length is rarely a product of small primes, so its inverse FFT is slow;
     these few values are a chirp-z transform instead (Bluestein's convolution on a power-of-two
     FFT), with every phase reduced modulo the period in integers first so that none loses
     precision: the values agree with the inverse FFT to rounding (tests/test_throughput.py).
     """
-    n = int(n_samples)
-    bin_index = np.arange(1, len(bins) + 1, dtype=np.int64)
+    n, n_bins = int(n_samples), np.shape(bins)[-1]
+    bin_index = np.arange(1, n_bins + 1, dtype=np.int64)
     out_index = np.arange(count, dtype=np.int64)
-    if len(bins) == 0 or count == 0:
-        return np.zeros(count)
+    if n_bins == 0 or count == 0:
+        return np.zeros(np.shape(bins)[:-1] + (count,))
 
     def turns(numerator, denominator):  # exp(2πi·numerator/denominator), numerator reduced
         return np.exp(2j * np.pi * (numerator % denominator) / denominator)
@@ -736,12 +737,12 @@ def _band_limited_values(bins, n_samples: int, start: int, step: int, count: int
     # Σ_u c_u w^{u·j} with k = u + 1, w = exp(2πi·step/n); u·j = (u² + j² − (j − u)²)/2
     c = bins * turns(bin_index * start, n)
     u = bin_index - 1
-    lags = np.arange(-(len(bins) - 1), count, dtype=np.int64)
-    size = 1 << int(len(bins) + count - 2).bit_length()
+    lags = np.arange(-(n_bins - 1), count, dtype=np.int64)
+    size = 1 << int(n_bins + count - 2).bit_length()
     folded = np.fft.ifft(
         np.fft.fft(c * turns(step * u * u, 2 * n), size)
         * np.fft.fft(np.conj(turns(step * lags * lags, 2 * n)), size)
-    )[len(bins) - 1 : len(bins) - 1 + count]
+    )[..., n_bins - 1 : n_bins - 1 + count]
     values = folded * turns(step * out_index * out_index, 2 * n) * turns(step * out_index, n)
     return (2.0 / n) * values.real
 
@@ -749,9 +750,16 @@ def _band_limited_values(bins, n_samples: int, start: int, step: int, count: int
 def _recorded_noise(
     rng, fine, asd: float, bandwidth_hz: float, lowpass, delay_s: float = 0.0
 ) -> np.ndarray:
+    """One channel's :func:`_recorded_noises`."""
+    return _recorded_noises([(rng, asd, delay_s)], fine, bandwidth_hz, lowpass)[0]
+
+
+def _recorded_noises(sources, fine, bandwidth_hz: float, lowpass) -> np.ndarray:
     """The band-limited noise after the analog low-pass, at the recorder instants only: what
     adding :func:`_band_limited_noise` on the fine grid before the low-pass and sampling gives
-    (the filter is linear), without the fine grid's noise.
+    (the filter is linear), without the fine grid's noise. ``sources`` lists (generator,
+    density [unit/√Hz], channel delay [s]) per channel; they share the grid, the low-pass and
+    one batched transform. Returns (channels, instants).
 
     The low-pass's output is its periodic steady state (the spectrum times the discrete
     filter's response, evaluated at the instants) plus its start-up transient; over the first
@@ -764,7 +772,8 @@ def _recorded_noise(
     from scipy import signal
 
     n_fine, rate_hz = fine.n_fine, fine.rate_hz
-    bins, last = _noise_spectrum(rng, n_fine, rate_hz, asd, bandwidth_hz)
+    drawn = [_noise_spectrum(rng, n_fine, rate_hz, asd, bandwidth_hz) for rng, asd, _ in sources]
+    bins, last = np.array([d[0] for d in drawn]), drawn[0][1]
     count = len(fine.record_index)
     step = int(fine.record_index[1]) if count > 1 else 1  # fine samples per recorder sample
     k = np.arange(1, last + 1)
@@ -775,28 +784,32 @@ def _recorded_noise(
         filtered = bins * response
     else:
         filtered = bins
-    position = fine.record_index - delay_s * rate_hz  # fine-grid index each sample holds
-    if delay_s == 0.0:
-        recorded = _band_limited_values(filtered, n_fine, 0, step, count)
-    else:
-        shift = np.exp(-2j * np.pi * k * ((delay_s * rate_hz) % n_fine) / n_fine)
-        recorded = _band_limited_values(filtered * shift, n_fine, 0, step, count)
-        for outside, index in ((position < 0.0, 0), (position > n_fine - 1, n_fine - 1)):
+    delays_s = np.array([delay_s for _, _, delay_s in sources])
+    shifted = filtered.copy()
+    for i, delay_s in enumerate(delays_s):
+        if delay_s != 0.0:
+            shifted[i] *= np.exp(-2j * np.pi * k * ((delay_s * rate_hz) % n_fine) / n_fine)
+    recorded = _band_limited_values(shifted, n_fine, 0, step, count)
+    # fine-grid index each sample holds
+    positions = fine.record_index[None, :] - delays_s[:, None] * rate_hz
+    for i in np.flatnonzero(delays_s):
+        for outside, index in ((positions[i] < 0.0, 0), (positions[i] > n_fine - 1, n_fine - 1)):
             if np.any(outside):
-                recorded[outside] = _band_limited_values(filtered, n_fine, index, 1, 1)[0]
+                recorded[i, outside] = _band_limited_values(filtered[i], n_fine, index, 1, 1)[0]
     if lowpass is None:
         return recorded
     slowest = float(np.max(np.abs(poles)))
     settle = n_fine if slowest >= 1.0 else int(math.ceil(math.log(1e-20) / math.log(slowest)))
     settle = min(n_fine, settle + 1)
-    early = position <= settle - 1
+    early = positions <= settle - 1
     if np.any(early):
         noise = _band_limited_values(bins, n_fine, 0, 1, settle)
-        started = analog_filter(noise, lowpass, rate_hz)
-        if delay_s == 0.0:
-            recorded[early] = started[fine.record_index[early]]
-        else:
-            recorded[early] = np.interp(position[early], np.arange(settle), started)
+        for i, delay_s in enumerate(delays_s):
+            started = analog_filter(noise[i], lowpass, rate_hz)
+            if delay_s == 0.0:
+                recorded[i, early[i]] = started[fine.record_index[early[i]]]
+            else:
+                recorded[i, early[i]] = np.interp(positions[i, early[i]], np.arange(settle), started)
     return recorded
 
 
@@ -893,28 +906,30 @@ def _sections(zeros, poles, gain):
     ]
 
 
-def _propagate(transition: np.ndarray, x0: np.ndarray, drive: np.ndarray) -> np.ndarray:
-    """States of x_{k+1} = Φ x_k + drive_k, k = 0 … K−1, as (K + 1, n).
+def _propagate(transition, forcing, x0, coefficients) -> np.ndarray:
+    """States of x_{k+1} = Φ x_k + Γ c_k, k = 0 … K−1, as (K + 1, n).
 
     Blocked so that numpy does the work: within blocks of L steps the response from rest runs
     for all blocks at once, the block starts follow by Φ^L, and each block's free response is
-    added with the powers Φ¹ … Φ^L (about 2L + K/L small matrix products instead of K).
+    added with the powers Φ¹ … Φ^L (about 2L + K/L small matrix products instead of K). Every
+    product is small: a multithreaded BLAS call on the whole record would cost more in thread
+    hand-offs than it computes.
     """
-    steps, n = drive.shape
+    steps, n = len(coefficients), len(transition)
     block = max(1, int(math.sqrt(steps / 2.0)))
     n_blocks = -(-steps // block)
-    padded = np.zeros((n_blocks * block, n))
-    padded[:steps] = drive
-    # (step in block, block, state): each step of the loop below is one contiguous slab
-    padded = np.ascontiguousarray(padded.reshape(n_blocks, block, n).transpose(1, 0, 2))
-    forced = np.empty_like(padded)
+    padded = np.zeros((n_blocks * block, coefficients.shape[1]))
+    padded[:steps] = coefficients
+    # (step in block, block, coefficient): each step of the loop below is one contiguous slab
+    padded = np.ascontiguousarray(padded.reshape(n_blocks, block, -1).transpose(1, 0, 2))
+    forced = np.empty((block, n_blocks, n))
     state = np.zeros((n_blocks, n))
     powers = np.empty((block, n, n))
     power = np.eye(n)
-    transposed = np.ascontiguousarray(transition.T)
+    transition_t, forcing_t = np.ascontiguousarray(transition.T), np.ascontiguousarray(forcing.T)
     for i in range(block):
-        state = state @ transposed
-        state += padded[i]
+        state = state @ transition_t
+        state += padded[i] @ forcing_t
         forced[i] = state
         power = transition @ power
         powers[i] = power
@@ -923,8 +938,11 @@ def _propagate(transition: np.ndarray, x0: np.ndarray, drive: np.ndarray) -> np.
     for j in range(n_blocks):
         starts[j] = start
         start = powers[-1] @ start + forced[-1, j]
-    states = np.matmul(starts[None], powers.transpose(0, 2, 1)) + forced
-    return np.vstack([x0[None, :], states.transpose(1, 0, 2).reshape(-1, n)[:steps]])
+    forced += np.matmul(starts[None], powers.transpose(0, 2, 1))
+    states = np.empty((steps + 1, n))
+    states[0] = x0
+    states[1:] = forced.transpose(1, 0, 2).reshape(-1, n)[:steps]
+    return states
 
 
 def _locate(t_knots: np.ndarray, t_s: np.ndarray):
@@ -965,17 +983,19 @@ def _chain_at(chain, t_knots, coefficients, t_s, initial_offset=None) -> np.ndar
     x0 = chain.steady_state(coefficients[0, 3])
     if initial_offset is not None:
         x0 = x0 + initial_offset
-    states = _propagate(transition, x0, coefficients @ forcing.T)
+    states = _propagate(transition, forcing, x0, coefficients)
     # offsets equal to 1e-9 of a step share their propagators (a time error of ~1e-11 s)
     fraction = np.round(since_s / step_s, 9)
     out = np.empty(len(t_s))
     for value in np.unique(fraction):
         at = fraction == value
         if value == 0.0:
-            out[at] = states[k[at]] @ chain.c
+            out[at] = np.einsum("kn,n->k", states[k[at]], chain.c)
             continue
         transition_s, forcing_s = chain.propagators(value * step_s)
-        out[at] = states[k[at]] @ (chain.c @ transition_s) + padded[k[at]] @ (chain.c @ forcing_s)
+        out[at] = np.einsum("kn,n->k", states[k[at]], chain.c @ transition_s) + np.einsum(
+            "km,m->k", padded[k[at]], chain.c @ forcing_s
+        )  # einsum: no multithreaded BLAS for a product this thin
     if chain.d != 0.0:
         out += chain.d * _horner(padded[k], since_s)
     return out
@@ -1035,6 +1055,21 @@ def _vibration_at(fine: _ExactTruth, spec: InstrumentSpec, chain, rng, t_s):
     return out, offset
 
 
+class _Channel(NamedTuple):
+    """One tape channel of the exact path: its input's cubic coefficients, its sensor, and what
+    follows the sensor (gain, bias, delay, A-D full scale, noise density and stream)."""
+
+    name: str
+    coefficients: np.ndarray
+    sensor: tuple | None
+    gain: float
+    bias: float
+    delay_s: float
+    full_scale: float
+    noise_asd: float
+    stream: str
+
+
 def _measure_exact(fine: _ExactTruth, spec: InstrumentSpec, seed, sample_rate_hz) -> pd.DataFrame:
     """The tape without a fine grid: every chain is linear after its input, so each runs as its
     exact discrete equivalent on the truth's own steps (:func:`_chain_at`), the vibration is
@@ -1052,40 +1087,39 @@ def _measure_exact(fine: _ExactTruth, spec: InstrumentSpec, seed, sample_rate_hz
     t_knots = fine.t_truth
     t_record = fine.t_truth[0] + fine.record_index / fine.rate_hz
     t_end = fine.t_truth[0] + (fine.n_fine - 1) / fine.rate_hz  # where the fine grid ends
-    vane_tilt = fine.vane_tilt(spec.vane_arm_m)
+    flow_angle, tilt, pitch_rate, accel_input = fine.inputs(spec.vane_arm_m)
 
-    accel_input = fine.coefficients("accel_up_true_mps2").copy()
     if spec.accel_senses_gravity:
-        accel_input += STANDARD_GRAVITY_MPS2 * vane_tilt[1]
-        accel_input[:, 3] -= STANDARD_GRAVITY_MPS2 * vane_tilt[1][0, 3]
+        accel_input = accel_input + STANDARD_GRAVITY_MPS2 * tilt
+        accel_input[:, 3] -= STANDARD_GRAVITY_MPS2 * tilt[0, 3]
     channels = (
-        ("alpha_vane_rad", (1.0 + spec.vane_upwash_factor) * vane_tilt[0], spec.vane_zpk(),
-         1.0, 0.0, spec.alpha_delay_s, spec.alpha_full_scale_rad, spec.vane_noise_asd_rad_rthz,
-         "vane_noise"),
-        ("q_radps", fine.coefficients("q_true_radps"), spec.gyro_zpk(),
-         1.0 + spec.gyro_scale_factor_error, spec.gyro_bias_radps, spec.q_delay_s,
-         spec.q_full_scale_radps, spec.gyro_noise_asd_radps_rthz, "gyro_noise"),
-        ("accel_up_mps2", accel_input, spec.accel_zpk(),
-         1.0 + spec.accel_scale_factor_error, spec.accel_bias_mps2, spec.accel_delay_s,
-         spec.accel_full_scale_mps2, spec.accel_noise_asd_mps2_rthz, "accel_noise"),
+        _Channel("alpha_vane_rad", (1.0 + spec.vane_upwash_factor) * flow_angle, spec.vane_zpk(),
+                 1.0, 0.0, spec.alpha_delay_s, spec.alpha_full_scale_rad,
+                 spec.vane_noise_asd_rad_rthz, "vane_noise"),
+        _Channel("q_radps", pitch_rate, spec.gyro_zpk(),
+                 1.0 + spec.gyro_scale_factor_error, spec.gyro_bias_radps, spec.q_delay_s,
+                 spec.q_full_scale_radps, spec.gyro_noise_asd_radps_rthz, "gyro_noise"),
+        _Channel("accel_up_mps2", accel_input, spec.accel_zpk(),
+                 1.0 + spec.accel_scale_factor_error, spec.accel_bias_mps2, spec.accel_delay_s,
+                 spec.accel_full_scale_mps2, spec.accel_noise_asd_mps2_rthz, "accel_noise"),
     )  # fmt: skip
+    noisy = [(rng[c.stream], c.noise_asd, c.delay_s) for c in channels if c.noise_asd != 0.0]
+    noises = iter(_recorded_noises(noisy, fine, nyquist_hz, lowpass) if noisy else ())
     recorded = {}
-    for name, coefficients, sensor, gain, bias, delay_s, full_scale, noise_asd, stream in channels:
-        chain = _LinearChain.of(sensor, lowpass)
+    for channel in channels:
+        chain = _LinearChain.of(channel.sensor, lowpass)
         # the sample stamped t holds the signal at t − τ; before and after the record the
         # installation holds its first and last values, as the fine-grid path does
-        t_s = np.clip(t_record - delay_s, t_knots[0], t_end)
+        t_s = np.clip(t_record - channel.delay_s, t_knots[0], t_end)
         offset = None
         signal_at = 0.0
-        if name == "accel_up_mps2":
+        if channel.name == "accel_up_mps2":
             signal_at, offset = _vibration_at(fine, spec, chain, rng["vibration_phase"], t_s)
-        signal_at = signal_at + _chain_at(chain, t_knots, coefficients, t_s, offset)
-        sampled = gain * signal_at + bias
-        if noise_asd != 0.0:
-            sampled = sampled + _recorded_noise(
-                rng[stream], fine, noise_asd, nyquist_hz, lowpass, delay_s
-            )
-        recorded[name] = _quantise(sampled, spec.quantisation_bits, full_scale)
+        signal_at = signal_at + _chain_at(chain, t_knots, channel.coefficients, t_s, offset)
+        sampled = channel.gain * signal_at + channel.bias
+        if channel.noise_asd != 0.0:
+            sampled = sampled + next(noises)
+        recorded[channel.name] = _quantise(sampled, spec.quantisation_bits, channel.full_scale)
     return pd.DataFrame({"t_s": fine.t_truth[0] + np.arange(len(t_record)) / sample_rate_hz,
                          **recorded})  # fmt: skip
 
@@ -1139,25 +1173,32 @@ def _spline_columns(truth, t_s: np.ndarray) -> dict:
 
 @dataclass(frozen=True)
 class _ExactTruth:
-    """The truth's cubic spline for the exact discrete chains (:func:`_measure_exact`).
+    """The truth samples for the exact discrete chains (:func:`_measure_exact`).
 
     The fine grid is only a number here: ``n_fine`` samples at ``rate_hz`` are the period on
     which the noise is drawn, so that this path's noise is the fine-grid path's at that rate, and
-    ``record_index`` names the recorder instants on it (t₀ + index / rate). ``columns('record')``
-    is what a static chain reads (the same values as :class:`_FineTruth`'s). ``vane_tilt`` keeps
-    the splines of the pointwise nonlinear inputs per vane arm, so the error budget's
-    measurements share them.
+    ``record_index`` names the recorder instants on it (t₀ + index / rate). :meth:`inputs` splines
+    the chains' inputs (one spline per vane arm, kept, so the error budget's measurements share
+    it); ``columns('record')`` is what a static chain reads, from the truth's spline as
+    :class:`_FineTruth` reads it (built when first asked for).
     """
 
     n_fine: int
     rate_hz: float
     record_index: np.ndarray
-    spline: object
     names: tuple
     t_truth: np.ndarray
     rpm: np.ndarray
     samples: np.ndarray
     evaluated: dict = dataclasses.field(default_factory=dict, compare=False, repr=False)
+
+    @property
+    def spline(self):
+        if "spline" not in self.evaluated:
+            from scipy import interpolate
+
+            self.evaluated["spline"] = interpolate.CubicSpline(self.t_truth, self.samples, axis=0)
+        return self.evaluated["spline"]
 
     def columns(self, grid: str) -> dict:
         if grid != "record":
@@ -1167,21 +1208,21 @@ class _ExactTruth:
             self.evaluated[grid] = _spline_columns(self, t_s)
         return self.evaluated[grid]
 
-    def coefficients(self, name: str) -> np.ndarray:
-        """Cubic coefficients of a truth column per truth interval, (intervals, 4), highest
-        power first (scipy's PPoly layout, in time since the interval's start [s])."""
-        return np.ascontiguousarray(self.spline.c[:, :, self.names.index(name)].T)
-
-    def vane_tilt(self, arm_m: float) -> np.ndarray:
-        """Cubic coefficients (2, intervals, 4) of the boom-tip flow angle and of the gravity
-        tilt cos θ cos φ, each evaluated at the truth instants and splined like the others."""
-        key = ("vane_tilt", float(arm_m))
+    def inputs(self, arm_m: float) -> np.ndarray:
+        """Cubic coefficients (4, intervals, 4) of the boom-tip flow angle, the gravity tilt
+        cos θ cos φ, q and the acceleration increment, per truth interval, highest power first
+        (scipy's PPoly layout, in time since the interval's start [s]). The nonlinear two are
+        evaluated at the truth samples and splined like the others (not-a-knot)."""
+        key = ("inputs", float(arm_m))
         if key not in self.evaluated:
             from scipy import interpolate
 
             knots = {name: self.samples[:, j] for j, name in enumerate(self.names)}
             tilt = np.cos(knots["theta_true_rad"]) * np.cos(knots["phi_rad"])
-            stacked = np.column_stack([vane_flow_angle_rad(knots, arm_m), tilt])
+            stacked = np.column_stack([
+                vane_flow_angle_rad(knots, arm_m), tilt, knots["q_true_radps"],
+                knots["accel_up_true_mps2"],
+            ])  # fmt: skip
             spline = interpolate.CubicSpline(self.t_truth, stacked, axis=0)
             self.evaluated[key] = np.ascontiguousarray(np.transpose(spline.c, (2, 1, 0)))
         return self.evaluated[key]
@@ -1252,11 +1293,11 @@ def _prepare_truth(truth, sample_rate_hz, spec, internal_rate_hz, analog="exact"
     stacked = np.column_stack([truth[c].to_numpy(dtype=float) for c in names])
     if not np.all(np.isfinite(stacked)) or not np.all(np.isfinite(rpm)):
         raise ValueError("truth holds non-finite values")
-    spline = interpolate.CubicSpline(t_truth, stacked, axis=0)
     if analog == "exact":
         return _ExactTruth(
-            n_fine, float(internal_rate_hz), record_index, spline, tuple(names), t_truth, rpm, stacked
-        )  # fmt: skip
+            n_fine, float(internal_rate_hz), record_index, tuple(names), t_truth, rpm, stacked
+        )
+    spline = interpolate.CubicSpline(t_truth, stacked, axis=0)
     t_fine = t_truth[0] + np.arange(n_fine) / internal_rate_hz
     return _FineTruth(
         t_fine, float(internal_rate_hz), record_index, spline, tuple(names), t_truth, rpm

@@ -151,7 +151,7 @@ def test_the_pointwise_nonlinear_inputs_splined_at_the_truth_samples(flight):
     # 1.4e-7 rad (rms 1e-8, of a 7.7e-3 rad flow angle) and 6e-9 m/s² in g·tilt
     _, _, truth = flight
     prepared = instruments._prepare_truth(truth, FS_HZ, TR89, None)
-    vane_tilt = prepared.vane_tilt(TR89.vane_arm_m)
+    vane_tilt = prepared.inputs(TR89.vane_arm_m)[:2]
     t_knots = prepared.t_truth
     half_step = np.full(len(t_knots) - 1, 0.5 * (t_knots[1] - t_knots[0]))
     columns = instruments._spline_columns(prepared, t_knots[:-1] + half_step)
@@ -225,12 +225,11 @@ def test_propagation_matches_the_step_by_step_recursion():
     chain = instruments._LinearChain.of(TR89.vane_zpk(), TR89.lowpass_zpk())
     transition, forcing = chain.propagators(1.0 / 200.0)
     coefficients = np.random.default_rng(1).standard_normal((1003, 4))  # not a block multiple
-    drive = coefficients @ forcing.T
     x0 = chain.steady_state(0.3)
     expected = [x0]
-    for row in drive:
-        expected.append(transition @ expected[-1] + row)
-    states = instruments._propagate(transition, x0, drive)
+    for row in coefficients:
+        expected.append(transition @ expected[-1] + forcing @ row)
+    states = instruments._propagate(transition, forcing, x0, coefficients)
     np.testing.assert_allclose(states, np.array(expected), rtol=0.0, atol=1e-12)
 
 
