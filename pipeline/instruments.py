@@ -966,8 +966,9 @@ def _chain_at(chain, t_knots, coefficients, t_s, initial_offset=None) -> np.ndar
     ``coefficients`` (intervals, 4) on ``t_knots``, started in the steady state of the input's
     first value (plus ``initial_offset`` states): exact to rounding for that input.
 
-    The states are propagated over the truth steps by Φ(h), Γ(h) (the truth is uniform, so one
-    pair serves every step); each instant is then reached from its interval's start with
+    The states are propagated over the truth steps by Φ(h), Γ(h), h the mean step (one pair
+    serves every step: exact for a uniform truth; one uniform only to the 1e-4 of a step that
+    :func:`measure` accepts is off by that fraction of a step's change); each instant is then reached from its interval's start with
     Φ(σ), Γ(σ), one pair per distinct offset σ (one or two on a recorder rate dividing the truth
     rate).
     """
@@ -1302,10 +1303,6 @@ def _prepare_truth(truth, sample_rate_hz, spec, internal_rate_hz, analog="exact"
     return _FineTruth(
         t_fine, float(internal_rate_hz), record_index, spline, tuple(names), t_truth, rpm
     )
-
-
-def _fine_truth(truth, sample_rate_hz, spec, internal_rate_hz) -> _FineTruth:
-    return _prepare_truth(truth, sample_rate_hz, spec, internal_rate_hz, "fine_grid")
 
 
 #: Truth columns :func:`vane_flow_angle_rad` reads.
