@@ -423,12 +423,25 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+#: Environment variables that set the BLAS libraries' thread counts; ``gustpipe`` defaults each
+#: to 1 when it is not set.
+BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "OMP_NUM_THREADS")
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``gustpipe`` console script.
 
     SIGINT (Ctrl-C) and SIGTERM stop any command with one line on stderr and exit code 130
     (143 for SIGTERM); what the command was writing is removed (:mod:`pipeline.interrupts`).
+    Each of :data:`BLAS_THREAD_VARIABLES` not set in the environment is set to 1.
     """
+    # numpy's BLAS on one thread per process unless the user chose otherwise (before numpy is
+    # imported): a run's products are thin (thousands of rows by a few columns), where a second
+    # thread costs more than it gives, and a sweep's workers already use every core (a 600 s
+    # run on 2 cores: 3.37 s against 3.50 s with two threads on a quiet machine, 3.2-3.4 s
+    # against 4.0-4.4 s beside other work)
+    for variable in BLAS_THREAD_VARIABLES:
+        os.environ.setdefault(variable, "1")
     from pipeline.interrupts import as_interrupted, pending_interrupt, signals_as_interrupts
 
     def interrupted(interrupt) -> int:

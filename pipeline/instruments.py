@@ -1180,8 +1180,8 @@ class _ExactTruth:
     which the noise is drawn, so that this path's noise is the fine-grid path's at that rate, and
     ``record_index`` names the recorder instants on it (t₀ + index / rate). :meth:`inputs` splines
     the chains' inputs (one spline per vane arm, kept, so the error budget's measurements share
-    it); ``columns('record')`` is what a static chain reads, from the truth's spline as
-    :class:`_FineTruth` reads it (built when first asked for).
+    it); ``columns('record')`` is what a static chain reads: the truth samples where the recorder
+    instants are truth instants, else the truth's spline as :class:`_FineTruth` reads it.
     """
 
     n_fine: int
@@ -1206,7 +1206,18 @@ class _ExactTruth:
             raise ValueError("the exact path evaluates the truth at the recorder instants only")
         if grid not in self.evaluated:
             t_s = self.t_truth[0] + self.record_index / self.rate_hz
-            self.evaluated[grid] = _spline_columns(self, t_s)
+            step_s = (self.t_truth[-1] - self.t_truth[0]) / (len(self.t_truth) - 1)
+            on_knot = np.rint((t_s - self.t_truth[0]) / step_s).astype(np.int64)
+            inside = on_knot.size and 0 <= on_knot[0] and on_knot[-1] < len(self.t_truth)
+            if inside and np.max(np.abs(self.t_truth[on_knot] - t_s)) <= 1e-9 * step_s:
+                # every instant is a truth sample (a 200 Hz flight read at 100 Hz): the spline
+                # passes through its knots, so these are its values there without building it
+                # (they differ by the rounding of t − knot, ~1e-16 s times the slope)
+                columns = {name: self.samples[on_knot, j] for j, name in enumerate(self.names)}
+                columns["engine_rpm"] = self.rpm[on_knot]
+                self.evaluated[grid] = columns
+            else:
+                self.evaluated[grid] = _spline_columns(self, t_s)
         return self.evaluated[grid]
 
     def inputs(self, arm_m: float) -> np.ndarray:

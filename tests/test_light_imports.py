@@ -108,3 +108,30 @@ def test_written_out_structural_damping_matches_the_airframe():
     from pipeline.scenario import AirframeConfig
 
     assert AirframeConfig().bending_structural_damping_ratio == airframe.STRUCTURAL_DAMPING_RATIO
+
+
+_BLAS_PROBE = """
+import json, os, sys
+from pipeline import cli
+assert "numpy" not in sys.modules  # the setting must come before numpy loads its BLAS
+try:
+    cli.main(["--version"])
+except SystemExit:
+    pass
+print(json.dumps({v: os.environ.get(v) for v in cli.BLAS_THREAD_VARIABLES}))
+"""
+
+
+@pytest.mark.parametrize("preset", [None, "2"])
+def test_blas_runs_on_one_thread_unless_the_user_chose(preset):
+    import os
+
+    env = {k: v for k, v in os.environ.items() if k not in ("OPENBLAS_NUM_THREADS",
+                                                             "MKL_NUM_THREADS", "OMP_NUM_THREADS")}
+    if preset is not None:
+        env["OPENBLAS_NUM_THREADS"] = preset
+    done = subprocess.run([sys.executable, "-c", _BLAS_PROBE], capture_output=True, text=True,
+                          check=True, env=env)  # fmt: skip
+    chosen = json.loads(done.stdout.strip().splitlines()[-1])
+    assert chosen["OPENBLAS_NUM_THREADS"] == (preset or "1")  # the user's choice is kept
+    assert chosen["MKL_NUM_THREADS"] == chosen["OMP_NUM_THREADS"] == "1"

@@ -64,6 +64,17 @@ def test_a_static_chain_read_at_the_instants_equals_the_fine_grid(truth, name, m
         pd.testing.assert_frame_equal(quick, full, check_exact=True)
 
 
+def test_a_static_chain_between_the_truth_instants_reads_the_spline():
+    # a 150 Hz truth read at 100 Hz: every other instant falls between truth samples, so the
+    # static read must evaluate the truth's spline there, as the fine-grid path does
+    between = synthetic_truth(duration_s=6.0, rate_hz=150.0, sigma_w_mps=1.0, seed=5)
+    quick = measure(between, IDEAL, FS_HZ, seed=3)
+    assert quick.equals(measure(between, IDEAL, FS_HZ, seed=3, analog="fine_grid"))
+    samples = between["q_true_radps"].to_numpy()[::3]  # the instants that are truth samples
+    assert np.array_equal(quick["q_radps"].to_numpy()[::2], samples)
+    assert not np.isin(quick["q_radps"].to_numpy()[1::2], between["q_true_radps"]).any()
+
+
 @pytest.mark.parametrize(
     "spec",
     [TR89, IDEAL.with_effects(on=["vane_dynamics"]), dataclasses.replace(IDEAL, q_delay_s=0.004)],
