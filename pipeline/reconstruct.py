@@ -953,7 +953,9 @@ def _in_quadrature(larger_mps: float, smaller_mps: float) -> float:
 
 
 def _split(estimate, ref, sample_rate_hz, nperseg):
-    """Welch spectra of the error and its linear-distortion / residual split (same segments)."""
+    """Welch spectra of the error and its linear-distortion / residual split (same segments),
+    and the coherence of reference and estimate from the same spectra (what
+    :func:`scipy.signal.coherence` computes, bit for bit: its Welch and CSD calls are these)."""
     options = dict(fs=sample_rate_hz, nperseg=nperseg)
     f_hz, gust_psd = signal.welch(ref, **options)
     _, estimate_psd = signal.welch(estimate, **options)
@@ -966,7 +968,11 @@ def _split(estimate, ref, sample_rate_hz, nperseg):
         )
     linear = np.abs(chain - 1.0) ** 2 * gust_psd
     residual = np.maximum(residual, 0.0)  # rounding only: Cauchy–Schwarz holds for Welch
-    return f_hz, gust_psd, error_psd, linear, residual, chain
+    if np.ptp(ref) > 0.0 and np.ptp(estimate) > 0.0:
+        coherence = np.abs(cross) ** 2 / gust_psd / estimate_psd
+    else:  # calm air or a dead channel: coherence is 0/0, undefined rather than a number
+        coherence = np.full(f_hz.shape, np.nan)
+    return f_hz, gust_psd, error_psd, linear, residual, chain, coherence
 
 
 def _rms(psd, f_hz, band=None):
@@ -1126,13 +1132,9 @@ def error_budget(
                     _in_quadrature(full_rms, without_rms),
                 )
             )
-    f_hz, gust_psd, error_psd, linear_psd, residual_psd, chain = _split(
+    f_hz, gust_psd, error_psd, linear_psd, residual_psd, chain, coherence = _split(
         estimate, ref, sample_rate_hz, nperseg
     )
-    if np.ptp(ref) > 0.0 and np.ptp(estimate) > 0.0:
-        _, coherence = signal.coherence(ref, estimate, fs=sample_rate_hz, nperseg=nperseg)
-    else:  # calm air or a dead channel: coherence is 0/0, undefined rather than a number
-        coherence = np.full(f_hz.shape, np.nan)
     in_band = (f_hz >= band_hz[0]) & (f_hz <= band_hz[1])
     if not np.any(in_band):
         raise ValueError(f"band_hz {band_hz} holds no Welch frequency; use a longer nperseg")
@@ -1140,7 +1142,7 @@ def error_budget(
     inverted = None
     if correction == "none":
         inverse_estimate = run(spec, "invert_linear")[1]
-        _, _, _, inverse_linear, inverse_residual, _ = _split(
+        _, _, _, inverse_linear, inverse_residual, _, _ = _split(
             inverse_estimate, ref, sample_rate_hz, nperseg
         )
         inverted = {

@@ -277,3 +277,19 @@ def test_a_case_after_the_preload_imports_no_library():
     late = json.loads(done.stdout.strip().splitlines()[-1])
     libraries = {"scipy", "numpy", "pandas", "pyarrow", "jsbsim", "matplotlib", "pydantic"}
     assert not [name for name in late if name.split(".")[0] in libraries]
+
+
+def test_error_budget_coherence_from_its_own_spectra_is_scipys_bit_for_bit():
+    from scipy import signal
+
+    from pipeline.reconstruct import _split
+
+    rng = np.random.default_rng(4)
+    ref = rng.standard_normal(5000)
+    estimate = 0.8 * ref + 0.3 * rng.standard_normal(5000)
+    *_, coherence = _split(estimate, ref, 100.0, 512)
+    _, expected = signal.coherence(ref, estimate, fs=100.0, nperseg=512)
+    assert np.array_equal(coherence, expected)
+    # calm air: undefined, not a number
+    *_, calm = _split(np.zeros(5000), np.zeros(5000), 100.0, 512)
+    assert np.all(np.isnan(calm))
