@@ -560,16 +560,14 @@ def record_analysis(
         deadband=c.deadband_mps,
         deadband_position=c.deadband_position,
     )
-    deadband = counting.deadband_study(
-        gust, dt_s, c.level_width_mps, n_levels=c.n_levels, deadband_position=c.deadband_position
-    )
     return {
         "cross": cross,
         "spectra": spectra,
         "slope": slope_fit,
         "counts": counts,
         "counts_sigma": counts.sigma(),  # fitted once: the summary, table and figure share them
-        "deadband": deadband,
+        "gust_mps": gust,  # the analysed gust, for the dead-band study's figure
+        "dt_s": dt_s,
         "vane_to_wing_delay_s": delay_s,
         "vane_to_wing_m": distance_m,
     }
@@ -742,7 +740,14 @@ def analysis_figures(
             y_name="CG acceleration $a$",
         ),
         "counting_distributions": analysis["counts"].plot(sigma=analysis["counts_sigma"]),
-        "deadband_study": analysis["deadband"].plot(),
+        # TR-89 Figs. 11-14: 22 σ fits that only this figure shows, so made where it is drawn
+        "deadband_study": counting.deadband_study(
+            analysis["gust_mps"],
+            analysis["dt_s"],
+            a.counting.level_width_mps,
+            n_levels=a.counting.n_levels,
+            deadband_position=a.counting.deadband_position,
+        ).plot(),
         "time_history": time_history_figure(timeseries, method=_method_words(a)),
     }
 
