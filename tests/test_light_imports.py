@@ -135,3 +135,15 @@ def test_blas_runs_on_one_thread_unless_the_user_chose(preset):
     chosen = json.loads(done.stdout.strip().splitlines()[-1])
     assert chosen["OPENBLAS_NUM_THREADS"] == (preset or "1")  # the user's choice is kept
     assert chosen["MKL_NUM_THREADS"] == chosen["OMP_NUM_THREADS"] == "1"
+
+
+def test_a_sweep_without_figures_never_loads_matplotlib():
+    # matplotlib costs ~0.3 s to import; a sweep of runs with figures off never draws
+    probe = (
+        "import importlib, sys\nimport pipeline.sweep.command\n"
+        "from pipeline.experiments.gust import RUN_MODULES\n"
+        "for name in RUN_MODULES:\n    importlib.import_module(name)\n"
+        "print('matplotlib' in sys.modules)"
+    )
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True)
+    assert done.stdout.strip() == "False"

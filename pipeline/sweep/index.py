@@ -11,12 +11,14 @@ import math
 import re
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
 import scipy.stats
-from matplotlib.figure import Figure
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 #: Lists of at most this many numbers in summary.json become one column per element.
 MAX_LIST_COLUMNS = 8
@@ -395,6 +397,8 @@ def plot_against_axis(
         raise ValueError(f"columns not in the index: {', '.join(missing)}")
     is_seed = axis == "seed" if is_seed is None else is_seed
     rows = index[index["status"].isin(OK_STATUSES)] if "status" in index else index
+    from matplotlib.figure import Figure  # only to draw: a sweep without --report never does
+
     figure = Figure(figsize=(6.4, 2.2 * len(columns) + 0.6), layout="constrained")
     panels = figure.subplots(len(columns), 1, squeeze=False)[:, 0]
     x = rows[axis]
