@@ -696,13 +696,16 @@ def _stream_generators(seed) -> dict[str, np.random.Generator]:
 def _noise_spectrum(rng, n_samples: int, rate_hz: float, asd: float, bandwidth_hz: float):
     # White (one-sided density asd²) from 0 to bandwidth_hz, nothing above, drawn in the
     # frequency domain: the rfft bins 1 … last (0 < f ≤ bandwidth_hz) of the fine-grid noise,
-    # and last. Only those bins are drawn, so the realisation depends on the grid only through
-    # its period (n_samples / rate_hz, the record's length) and not on the internal rate.
+    # and last. Every bin of the grid is drawn and those above are dropped, as gustpipe 0.1.0
+    # did before the exact chains: the same seed gives the same noise as then, so a study's
+    # records are the same records (the unused draws cost ~25 ms per channel at 600 s)
     last = min(n_samples // 2, int(math.floor(bandwidth_hz * n_samples / rate_hz)) + 1)
     while last > 0 and last * rate_hz / n_samples > bandwidth_hz:
         last -= 1
-    draws = rng.standard_normal((2, last))
-    bins = (draws[0] + 1j * draws[1]) * (asd * np.sqrt(n_samples * rate_hz / 4.0))
+    draws = rng.standard_normal((2, n_samples // 2 + 1))
+    bins = (draws[0, 1 : last + 1] + 1j * draws[1, 1 : last + 1]) * (
+        asd * np.sqrt(n_samples * rate_hz / 4.0)
+    )
     return bins, last
 
 
