@@ -293,3 +293,15 @@ def test_error_budget_coherence_from_its_own_spectra_is_scipys_bit_for_bit():
     # calm air: undefined, not a number
     *_, calm = _split(np.zeros(5000), np.zeros(5000), 100.0, 512)
     assert np.all(np.isnan(calm))
+
+
+def test_the_same_seed_gives_the_noise_it_gave_before_the_exact_chains():
+    # pinned from the fine-grid implementation this replaced (main at 6b80d36, same call): a
+    # change of the draws would change every seeded study's records, not only their statistics
+    truth = synthetic_truth(duration_s=20.0, sigma_w_mps=1.0, seed=18)
+    spec = IDEAL.with_effects(on=["gyro_noise"], source=TR89)
+    noise = measure(truth, spec, FS_HZ, seed=3)["q_radps"].to_numpy()
+    noise = noise - truth["q_true_radps"].to_numpy()[::2]
+    before = [0.0006575985231079769, -3.772295722762487e-05, -0.0016848316787696908]
+    # the exact path's noise equals the fine grid's to rounding (2e-11 of its rms, above)
+    np.testing.assert_allclose(noise[[10, 500, 1500]], before, rtol=1e-9)
