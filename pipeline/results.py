@@ -53,6 +53,21 @@ def process_started_s() -> float | None:
     return time.perf_counter() - max(0.0, uptime_s - start_ticks / ticks_per_s)
 
 
+def add_elapsed(times: dict[str, float], name: str, started_s: float) -> None:
+    """Add the seconds since ``started_s`` to ``times[name]`` (a ``wall_time_s`` part).
+
+    Parameters
+    ----------
+    times : dict of str to float
+        The parts so far, changed in place [s].
+    name : str
+        The part, e.g. ``"write_tables"``; a part timed again accumulates [-].
+    started_s : float
+        :func:`time.perf_counter` reading when the part began [s].
+    """
+    times[name] = round(times.get(name, 0.0) + time.perf_counter() - started_s, 4)
+
+
 def versions() -> dict[str, str]:
     """Versions of the pipeline and the libraries its numbers depend on."""
     import numpy

@@ -76,7 +76,7 @@ from pipeline.experiments.engine_scenario import (  # the document, apart so val
     parse_engine_scenario,
 )
 from pipeline.flight import FlightError
-from pipeline.results import versions
+from pipeline.results import add_elapsed, versions
 
 __all__ = [
     "TR238_REFERENCE_TIME_CONSTANT_S",
@@ -833,7 +833,7 @@ def run_engine_experiment(
         result.tables["governor_response"] = governor["table"]
     # the parts partition the experiment: band, each point, the optional tests, assembling
     # (summary, tables, drawing the figures)
-    times["assemble"] = round(time.perf_counter() - tick, 4)
+    add_elapsed(times, "assemble", tick)
     result.summary["wall_time_s"] = times
     return result
 
@@ -2007,10 +2007,6 @@ def write_engine_run_folder(
     )
 
     times = dict(result.summary.get("wall_time_s", {}))
-
-    def since(tick: float, name: str) -> None:
-        times[name] = round(time.perf_counter() - tick, 4)
-
     with atomic_folder(out_dir, "run", "engine") as staging:
         tick = time.perf_counter()
         if result.timeseries is not None and result.scenario.outputs.timeseries:
@@ -2020,17 +2016,17 @@ def write_engine_run_folder(
             folder = staging / "controls" / name
             folder.mkdir(parents=True)
             write_results(folder, control.scenario.to_yaml(), control.summary, {}, {})
-        since(tick, "write_tables")
+        add_elapsed(times, "write_tables", tick)
         if result.figures:
             tick = time.perf_counter()
             write_figures(staging, result.figures)
-            since(tick, "figures")
+            add_elapsed(times, "figures", tick)
         if report is not None:  # after the figures: the report embeds them
             from pipeline.outputs.engine_report import write_findings_report
 
             tick = time.perf_counter()
             write_findings_report(report, staging)
-            since(tick, "write_report")
+            add_elapsed(times, "write_report", tick)
         if started_s is not None:
             times["total"] = round(time.perf_counter() - started_s, 4)
         write_summary(staging, {**result.summary, "wall_time_s": times})
@@ -2080,10 +2076,10 @@ def run_engine_scenario(
     for name in scenario.report.controls:
         data = tr238.control_scenario_data(scenario.to_dict(), name)
         controls[name] = run_engine_experiment(parse_engine_scenario(data))
-    times["controls"] = round(time.perf_counter() - tick, 4)
+    add_elapsed(times, "controls", tick)
     tick = time.perf_counter()
     report = findings_report(result, controls)
-    times["findings"] = round(time.perf_counter() - tick, 4)
+    add_elapsed(times, "findings", tick)
     return write_engine_run_folder(result, out_dir, report, controls, started_s=started_s)
 
 

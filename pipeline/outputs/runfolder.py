@@ -16,7 +16,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from pipeline.outputs.recording import write_recording
-from pipeline.results import RunResult
+from pipeline.results import RunResult, add_elapsed
 
 
 def write_parquet(frame: pd.DataFrame, path: Path) -> None:
@@ -429,10 +429,6 @@ def write_summary(folder: Path, summary: dict) -> None:
     )
 
 
-def _since(started_s: float, times: dict, name: str) -> None:
-    times[name] = round(times.get(name, 0.0) + time.perf_counter() - started_s, 4)
-
-
 def write_run_folder(
     result: RunResult, out_dir: str | Path, *, started_s: float | None = None
 ) -> Path:
@@ -473,7 +469,7 @@ def write_run_folder(
         if result.tape is not None:
             write_parquet(result.tape, staging / "tape.parquet")
         write_tables(staging, result.scenario.to_yaml(), result.tables)
-        _since(started, times, "write_tables")
+        add_elapsed(times, "write_tables", started)
         if result.scenario.outputs.recording:
             started = time.perf_counter()
             write_recording(
@@ -490,11 +486,11 @@ def write_run_folder(
                 ),
                 recorded=result.scenario.experiment == "recorded",
             )
-            _since(started, times, "recording")
+            add_elapsed(times, "recording", started)
         if result.figures:
             started = time.perf_counter()
             write_figures(staging, result.figures)
-            _since(started, times, "figures")
+            add_elapsed(times, "figures", started)
         if started_s is not None:
             times["total"] = round(time.perf_counter() - started_s, 4)
         write_summary(staging, {**result.summary, "wall_time_s": times})
